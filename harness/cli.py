@@ -52,6 +52,7 @@ def list_command() -> None:
 @app.command("data")
 def data_command(
     task: Annotated[str, typer.Option(help="task name (see harness list)")],
+    obs_mode: Annotated[str | None, typer.Option(help="observation mode: state or rgbd (ManiSkill tasks; default: the task's)")] = None,
     episodes: Annotated[int | None, typer.Option(help="episodes (default: the budget's)")] = None,
     seed: Annotated[int | None, typer.Option(help="dataset seed (default: the budget's)")] = None,
     budget: Annotated[str, typer.Option(help="budget profile giving the mix and horizon")] = "quick",
@@ -61,9 +62,9 @@ def data_command(
     """Make (or show) a task's shared offline logs and print their make-up."""
     from harness.budget import get_budget
     from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs
-    from harness.registry import get_task
+    from harness.registry import get_task, task_name_for_obs_mode
 
-    task_obj = get_task(task)
+    task_obj = get_task(task_name_for_obs_mode(task, obs_mode))
     task_obj.check_available()
     if episodes is not None and episodes < 1:
         raise UserError(f"--episodes {episodes}: must be >= 1")
@@ -82,6 +83,7 @@ def data_command(
 def run_command(
     method: Annotated[str, typer.Option(help="method name(s), comma-separated")] = "e2dt",
     task: Annotated[str, typer.Option(help="task name(s), comma-separated")] = "nut_assembly",
+    obs_mode: Annotated[str | None, typer.Option(help="observation mode of every task: state or rgbd (ManiSkill tasks; default: each task's)")] = None,
     seed: Annotated[int | None, typer.Option(help="one seed")] = None,
     seeds: Annotated[str | None, typer.Option(help="seeds: 0-4, or 0,2,5")] = None,
     budget: Annotated[str, typer.Option(help="budget profile: smoke, quick, paper")] = "quick",
@@ -110,7 +112,7 @@ def run_command(
     if seed is not None and seeds is not None:
         raise UserError("give --seed or --seeds, not both")
     seed_text = seeds if seeds is not None else str(seed if seed is not None else 0)
-    specs = expand_jobs(method, task, seed_text, budget, set_ or [])
+    specs = expand_jobs(method, task, seed_text, budget, set_ or [], obs_mode=obs_mode)
     check_launcher(launcher, workers)
     if launcher == "local":
         resolve_device(device)  # slurm/ray: resolved on the node that runs the job

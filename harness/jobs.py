@@ -6,7 +6,7 @@ from pathlib import Path
 
 from harness.budget import get_budget
 from harness.method_config import parse_overrides
-from harness.registry import get_method, get_task
+from harness.registry import get_method, task_name_for_obs_mode
 from harness.spec import RunSpec, parse_seeds
 from harness.store import RunStore
 
@@ -15,15 +15,17 @@ def split_list(text: str) -> list[str]:
     return [part.strip() for part in text.split(",") if part.strip()]
 
 
-def expand_jobs(methods: str, tasks: str, seeds: str, budget: str, overrides: list[str]) -> list[RunSpec]:
-    """Validates every name first (unknown method/task/budget/--set key -> UserError)."""
+def expand_jobs(methods: str, tasks: str, seeds: str, budget: str, overrides: list[str], obs_mode: str | None = None) -> list[RunSpec]:
+    """Validates every name first (unknown method/task/budget/obs mode/--set key -> UserError).
+
+    `obs_mode` picks each task's registered variant for that observation mode
+    (`pick_cube` + rgbd -> `pick_cube_rgbd`), which is then the run's task and part of its id.
+    """
     get_budget(budget)
     method_names = split_list(methods)
-    task_names = split_list(tasks)
     for name in method_names:
         get_method(name)
-    for name in task_names:
-        get_task(name)
+    task_names = [task_name_for_obs_mode(name, obs_mode) for name in split_list(tasks)]
     seed_list = parse_seeds(seeds)
     parsed = {m: parse_overrides(m, overrides) for m in method_names}
     return [RunSpec(m, t, s, budget, parsed[m]) for m in method_names for t in task_names for s in seed_list]

@@ -51,6 +51,7 @@ class TaskInfo:
     horizon: int
     obs_dim: int
     act_dim: int
+    image_shape: tuple[int, int, int] | None = None  # image observations: (C, H, W), the tail of the flat vector
 
 
 class CountingEnv(gym.Wrapper):

@@ -15,7 +15,7 @@ from harness.budget import Budget
 from harness.dataset import OfflineDataset
 from harness.errors import UserError
 from harness.progress import progress_bar
-from harness.quality_levels import Corruptor, allocate_levels
+from harness.quality_levels import NOISE_SIGMA, Corruptor, allocate_levels
 from harness.robomimic_hdf5 import read_dataset, write_dataset
 from harness.task_api import Task
 
@@ -33,6 +33,7 @@ class LogsSpec:
     mix: tuple[tuple[str, float], ...]
     seed: int
     horizon: int
+    noise_scale: float = 1.0  # the task's action_noise_scale (multiplies the noisy level's sigma)
 
     @classmethod
     def from_budget(cls, task: Task, budget: Budget, episodes: int | None = None, seed: int | None = None) -> LogsSpec:
@@ -42,10 +43,13 @@ class LogsSpec:
             mix=tuple(sorted(budget.dataset_mix.items())),
             seed=int(seed if seed is not None else budget.dataset_seed),
             horizon=budget.horizon_for(task.name, task.default_horizon),
+            noise_scale=float(task.action_noise_scale),
         )
 
     def file_name(self) -> str:
-        mix_hash = hashlib.sha256(json.dumps(self.mix).encode()).hexdigest()[:8]
+        # the noise scale joins the hash only when it is not 1 (older robosuite caches stay valid)
+        key = self.mix if self.noise_scale == 1.0 else [self.mix, {"noise_scale": self.noise_scale}]
+        mix_hash = hashlib.sha256(json.dumps(key).encode()).hexdigest()[:8]
         return f"{self.task}-ep{self.episodes}-h{self.horizon}-seed{self.seed}-mix{mix_hash}.hdf5"
 
     def path(self, data_dir: Path) -> Path:
@@ -67,7 +71,7 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
             rng = np.random.default_rng([spec.seed, i])
             obs, info = env.reset(seed=reset_seed)
             expert.reset(env, rng)
-            corruptor = Corruptor(level, rng, spec.horizon)
+            corruptor = Corruptor(level, rng, spec.horizon, noise_sigma=NOISE_SIGMA * spec.noise_scale)
             record: dict[str, list] = {k: [] for k in ("obs", "next_obs", "actions", "rewards", "states", "stages", "successes")}
             for t in range(spec.horizon):
                 state = env.unwrapped.get_state()
@@ -84,7 +88,7 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
             progress.update(bar, info=f"episode {i + 1}/{spec.episodes} ({level}), successes {successes}")
             episodes.append({k: np.asarray(v) for k, v in record.items()} | {"quality": level, "reset_seed": reset_seed})
     env.close()
-    env_args = task.env_args(spec.horizon) | {"harness_logs": {"episodes": spec.episodes, "mix": dict(spec.mix), "seed": spec.seed}}
+    env_args = task.env_args(spec.horizon) | {"harness_logs": {"episodes": spec.episodes, "mix": dict(spec.mix), "seed": spec.seed, "noise_sigma": NOISE_SIGMA * spec.noise_scale}}
     return write_dataset(path, episodes, obs_keys, env_args)
 
 

@@ -5,7 +5,8 @@ critical phases (recoveries, near misses, failures right before a grasp or an in
 that the paper's sampler is meant to find.
 
 - expert:     the scripted expert as it is.
-- noisy:      expert action + Gaussian noise (sigma 0.3), clipped to [-1, 1].
+- noisy:      expert action + Gaussian noise (sigma 0.3 x the task's `action_noise_scale`:
+              0.5 on ManiSkill, whose actions are twice as large), clipped to [-1, 1].
 - perturbed:  expert, interrupted by random-action segments (each step starts one with
               probability 0.03; a segment lasts 5-20 steps of uniform random actions); the
               closed-loop expert then recovers from wherever it ended up.
@@ -34,6 +35,7 @@ class Corruptor:
     level: str
     rng: np.random.Generator
     horizon: int
+    noise_sigma: float = NOISE_SIGMA
     segment_left: int = 0
     stop_at: int = -1
     held: np.ndarray | None = None
@@ -48,7 +50,7 @@ class Corruptor:
         if self.level == "expert":
             out = a
         elif self.level == "noisy":
-            out = a + self.rng.normal(0.0, NOISE_SIGMA, size=a.shape)
+            out = a + self.rng.normal(0.0, self.noise_sigma, size=a.shape)
         elif self.level == "perturbed":
             if self.segment_left == 0 and self.rng.random() < SEGMENT_START_P:
                 self.segment_left = int(self.rng.integers(SEGMENT_LENGTH[0], SEGMENT_LENGTH[1] + 1))

@@ -9,7 +9,7 @@ import importlib
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-from harness.errors import unknown_choice
+from harness.errors import UserError, unknown_choice
 
 T = TypeVar("T")
 
@@ -83,6 +83,17 @@ def get_task(name: str) -> Any:
         raise unknown_choice("task", name, _TASKS)
     entry = _TASKS[name]
     return entry() if isinstance(entry, type) else entry
+
+
+def task_name_for_obs_mode(name: str, obs_mode: str | None) -> str:
+    """The registered task that gives task `name` in observation mode `obs_mode` (None: `name`)."""
+    task = get_task(name)
+    if obs_mode is None:
+        return name
+    modes = task.obs_modes()
+    if obs_mode not in modes:
+        raise UserError(f"task {name!r} has no observation mode {obs_mode!r} (valid: {', '.join(sorted(modes))})")
+    return modes[obs_mode]
 
 
 def get_benchmark(name: str) -> Callable[..., Any]:

@@ -27,6 +27,8 @@ from harness.atomic_files import temporary_sibling
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 
+COMPRESS_KEYS_FROM = 4096  # obs keys at least this wide are stored with lzf compression
+
 
 def file_sha256(path: Path) -> str:
     digest = hashlib.sha256()
@@ -69,7 +71,9 @@ def write_dataset(
                     flat = np.asarray(ep[section], dtype=np.float32)
                     start = 0
                     for key, size in obs_keys:
-                        sub.create_dataset(key, data=flat[:, start : start + size])
+                        # image keys (rgbd: 65 536 numbers per step) are compressed, ~0.5 MB a step otherwise
+                        compression = "lzf" if size >= COMPRESS_KEYS_FROM else None
+                        sub.create_dataset(key, data=flat[:, start : start + size], compression=compression)
                         start += size
                 group.create_dataset("actions", data=np.asarray(ep["actions"], dtype=np.float32))
                 group.create_dataset("rewards", data=np.asarray(ep["rewards"], dtype=np.float32))

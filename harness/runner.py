@@ -119,7 +119,7 @@ def run_one(
     task.check_available()
     horizon = budget.horizon_for(task.name, task.default_horizon)
     dataset = load_run_dataset(task, budget, data_dir, dataset_path)
-    task_info = TaskInfo(task.name, task.suite, tuple(task.stage_names), horizon, dataset.obs_dim, dataset.act_dim)
+    task_info = TaskInfo(task.name, task.suite, tuple(task.stage_names), horizon, dataset.obs_dim, dataset.act_dim, task.image_shape)
 
     # --- the run
     with folder.lock():

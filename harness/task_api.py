@@ -44,6 +44,15 @@ class Task(abc.ABC):
     paper_name: str = ""  # the column label in the paper's tables, e.g. "NutAsm"
     stage_names: tuple[str, ...] = ()
     default_horizon: int = 200
+    # Observation modes: mode -> the registered task name that gives it (`harness run
+    # --obs-mode`). Empty means one mode, "state", under the task's own name.
+    obs_variants: dict[str, str] = {}
+    # For image observations: (C, H, W) of the image, which is the *last* part of the flat
+    # observation vector (proprioception first). None for vector-only observations.
+    image_shape: tuple[int, int, int] | None = None
+    # Multiplies the sigma of the `noisy` quality level of the offline logs: robosuite's
+    # OSC actions move 5 cm per unit, ManiSkill's 10 cm, so the same sigma is twice the jitter.
+    action_noise_scale: float = 1.0
 
     @abc.abstractmethod
     def make_env(self, horizon: int, **options: Any) -> gym.Env:
@@ -56,6 +65,10 @@ class Task(abc.ABC):
     def env_args(self, horizon: int) -> dict[str, Any]:
         """JSON-able description of the environment, stored as the logs' `env_args`."""
         return {"task": self.name, "suite": self.suite, "horizon": horizon}
+
+    def obs_modes(self) -> dict[str, str]:
+        """Observation mode -> registered task name (at least {"state": self.name})."""
+        return dict(self.obs_variants) or {"state": self.name}
 
     def check_available(self) -> None:
         """Raise harness.errors.UserError with a one-line fix if the task cannot run here."""

@@ -1,6 +1,7 @@
 """Behaviour cloning on the offline logs, then filtered self-imitation on online rollouts.
 
-Successful online episodes join the training set; evaluations follow the protocol."""
+Successful online episodes join the training set; evaluations follow the protocol. Image
+observations (rgbd tasks) go through the CNN of methods/obs_encoder.py first."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from torch import nn
 from harness.dataset import Trajectory
 from harness.method_api import Method, TrainContext
 from harness.registry import register_method
+from methods.obs_encoder import ImageObsEncoder, image_size
 from methods.obs_normalizer import ObsNormalizer
 
 
@@ -45,8 +47,12 @@ class BehaviourCloning(Method):
         cfg = ctx.config
         info = ctx.task_info
         device = ctx.device
-        normalizer = ObsNormalizer.from_dataset(ctx.dataset)
-        net = mlp(info.obs_dim, info.act_dim, int(cfg["hidden"]), int(cfg["layers"])).to(device)
+        normalizer = ObsNormalizer.from_dataset(ctx.dataset, image_size(info.image_shape))
+        hidden, layers = int(cfg["hidden"]), int(cfg["layers"])
+        if info.image_shape is None:
+            net = mlp(info.obs_dim, info.act_dim, hidden, layers).to(device)
+        else:  # the CNN encoder takes the place of the first layer
+            net = nn.Sequential(ImageObsEncoder(info.obs_dim, info.image_shape, hidden), nn.ReLU(), mlp(hidden, info.act_dim, hidden, layers - 1)).to(device)
         optim = torch.optim.Adam(net.parameters(), lr=float(cfg["lr"]))
         rng = np.random.default_rng(ctx.spec.seed)
         trajectories = list(ctx.dataset.trajectories)

@@ -1,4 +1,5 @@
-"""Observation standardisation with statistics from the offline logs (fixed for a run)."""
+"""Observation standardisation with statistics from the offline logs (fixed for a run).
+Image pixels (the tail of an rgbd observation) are not standardised."""
 
 from __future__ import annotations
 
@@ -16,9 +17,15 @@ class ObsNormalizer:
     std: np.ndarray
 
     @classmethod
-    def from_dataset(cls, dataset: OfflineDataset, eps: float = 1e-3) -> ObsNormalizer:
-        obs = np.concatenate([t.observations for t in dataset.trajectories], axis=0)
-        return cls(obs.mean(axis=0).astype(np.float32), (obs.std(axis=0) + eps).astype(np.float32))
+    def from_dataset(cls, dataset: OfflineDataset, image_size: int = 0, eps: float = 1e-3) -> ObsNormalizer:
+        """Per-dimension mean/std; the last `image_size` numbers (image pixels, already in
+        [0, 1]) are left as they are (mean 0, std 1)."""
+        keep = dataset.obs_dim - image_size
+        obs = np.concatenate([t.observations[:, :keep] for t in dataset.trajectories], axis=0)
+        mean = np.zeros(dataset.obs_dim, dtype=np.float32)
+        std = np.ones(dataset.obs_dim, dtype=np.float32)
+        mean[:keep], std[:keep] = obs.mean(axis=0), obs.std(axis=0) + eps
+        return cls(mean, std)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return ((obs - self.mean) / self.std).astype(np.float32)

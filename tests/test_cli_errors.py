@@ -17,6 +17,8 @@ from tests.cli_helpers import harness
         (["run", "--method", "bc", "--task", "lift", "--budget", "huge"], "unknown budget 'huge' (valid: paper, quick, smoke)"),
         (["run", "--method", "bc", "--task", "lift", "--device", "tpu"], "unknown device 'tpu' (valid: auto, cpu, cuda)"),
         (["run", "--method", "bc", "--task", "lift", "--dataset", "/nonexistent.hdf5"], "--dataset /nonexistent.hdf5: no such file"),
+        (["run", "--method", "bc", "--task", "lift", "--obs-mode", "rgbd"], "task 'lift' has no observation mode 'rgbd' (valid: state)"),
+        (["data", "--task", "lift", "--obs-mode", "pixels"], "task 'lift' has no observation mode 'pixels' (valid: state)"),
         (["bench", "nope"], "unknown benchmark 'nope' (valid: "),
         (["data", "--task", "nope"], "unknown task 'nope' (valid: "),
     ],

@@ -78,3 +78,44 @@ def test_corruptors_stay_in_range_and_differ():
             assert np.all(out == a)
         else:
             assert not np.all(out == a)
+
+
+def test_noisy_level_sigma_follows_the_task_noise_scale():
+    a = np.zeros(7, dtype=np.float32)
+    for sigma in (0.3, 0.15):
+        c = Corruptor("noisy", np.random.default_rng(0), horizon=100, noise_sigma=sigma)
+        out = np.array([c.act(a, t) for t in range(2000)])
+        assert out.std() == pytest.approx(sigma, rel=0.05)
+
+
+def test_noise_scale_is_part_of_the_logs_identity():
+    budget = get_budget("quick")
+    robosuite = LogsSpec.from_budget(get_task("lift"), budget)
+    maniskill = LogsSpec.from_budget(get_task("pick_cube"), budget)
+    assert robosuite.noise_scale == 1.0 and maniskill.noise_scale == 0.5
+    unscaled = LogsSpec(**{**maniskill.__dict__, "noise_scale": 1.0})
+    assert maniskill.file_name() != unscaled.file_name()
+    # scale 1 keeps the older file names (caches made before the scale existed stay valid)
+    assert unscaled.file_name().endswith("mix8a574c15.hdf5") and robosuite.file_name().endswith("mix8a574c15.hdf5")
+
+
+def test_wide_obs_keys_are_compressed(tmp_path):
+    from harness.robomimic_hdf5 import COMPRESS_KEYS_FROM, write_dataset
+
+    width = COMPRESS_KEYS_FROM
+    episode = {
+        "obs": np.zeros((3, width + 2), np.float32),
+        "next_obs": np.zeros((3, width + 2), np.float32),
+        "actions": np.zeros((3, 2), np.float32),
+        "rewards": np.zeros(3, np.float32),
+        "states": np.zeros((3, 4)),
+        "stages": np.zeros(3, np.int64),
+        "successes": np.zeros(3, bool),
+        "quality": "expert",
+        "reset_seed": 0,
+    }
+    path = tmp_path / "wide.hdf5"
+    write_dataset(path, [episode], [("proprio", 2), ("image", width)], {"task": "t"})
+    with h5py.File(path, "r") as f:
+        assert f["data/demo_0/obs/image"].compression == "lzf" and f["data/demo_0/obs/proprio"].compression is None
+    assert read_dataset(path).trajectories[0].observations.shape == (3, width + 2)

@@ -1,6 +1,6 @@
 """The ManiSkill task suite: contract of the adapter (shapes, determinism, truncation, success and
 stage labels), RGB-D observations, the one-line failures (no Vulkan device, missing assets), the
-offline logs of pick_cube and a smoke run through the CLI.
+offline logs of pick_cube and smoke runs through the CLI (bc and e2dt on state, dt on rgbd).
 
 Outside CI the module is skipped when ManiSkill is not installed or no Vulkan device is usable
 (see tasks/MANISKILL.md for the one system step); in CI (CI=true) that is a failure instead.
@@ -69,8 +69,8 @@ def error_lines(proc: subprocess.CompletedProcess) -> list[str]:
     return [line for line in proc.stderr.splitlines() if line.strip()]
 
 
-def _run_args(task: str, folder: Path) -> list[str]:
-    return ["run", "--method", "bc", "--task", task, "--budget", "smoke", "--results", str(folder / "res"), "--data-dir", str(folder / "data")]
+def _run_args(task: str, folder: Path, method: str = "bc", *extra: str) -> list[str]:
+    return ["run", "--method", method, "--task", task, "--budget", "smoke", "--results", str(folder / "res"), "--data-dir", str(folder / "data"), *extra]
 
 
 def _data_args(task: str, folder: Path) -> list[str]:
@@ -229,12 +229,30 @@ def test_offline_logs_for_pick_cube(tmp_path):
     assert again.sha256 == dataset.sha256
 
 
-def test_bc_smoke_run_through_the_cli(tmp_path):
-    proc = _finish(_cli(_run_args("pick_cube", tmp_path)), timeout=300)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    run = tmp_path / "res" / "smoke" / "pick_cube" / "bc"
-    evals = list(run.glob("*/seed0/eval.csv"))
-    assert len(evals) == 1 and (evals[0].parent / "summary.json").exists()
+def _finished_eval_csv(results: Path, task: str, method: str) -> list[str]:
+    evals = list((results / "smoke" / task / method).glob("*/seed0/eval.csv"))
+    assert len(evals) == 1 and (evals[0].parent / "summary.json").exists(), (task, method)
     lines = evals[0].read_text().splitlines()
     assert lines[0].startswith("env_steps,") and len(lines) == 4  # evaluations at 0, 40, 80 env steps
+    return lines
+
+
+def test_bc_and_e2dt_smoke_runs_through_the_cli(tmp_path):
+    proc = _finish(_cli(_run_args("pick_cube", tmp_path, "bc,e2dt")), timeout=400)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    for method in ("bc", "e2dt"):
+        _finished_eval_csv(tmp_path / "res", "pick_cube", method)
+    selection = (tmp_path / "res" / "smoke" / "pick_cube" / "e2dt" / "default" / "seed0" / "selection.csv").read_text().splitlines()
+    assert len(selection) == 1 + 4  # a k-DPP refresh every K = 20 of the 80 online updates
     assert list((tmp_path / "data" / "pick_cube").glob("*.hdf5"))
+
+
+def test_rgbd_dt_smoke_run_through_the_cli(tmp_path):
+    """`--obs-mode rgbd`: the run's task is pick_cube_rgbd, its logs hold the image, the DT has its CNN."""
+    proc = _finish(_cli(_run_args("pick_cube", tmp_path, "dt", "--obs-mode", "rgbd")), timeout=400)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    _finished_eval_csv(tmp_path / "res", "pick_cube_rgbd", "dt")
+    (logs,) = (tmp_path / "data" / "pick_cube_rgbd").glob("*.hdf5")
+    with h5py.File(logs, "r") as f:
+        image = f["data/demo_0/obs/image"]
+        assert image.shape[1] == 4 * 128 * 128 and image.compression == "lzf"

@@ -69,3 +69,53 @@ class ToyReachTask(Task):
 
     def make_expert(self) -> PointReachExpert:
         return PointReachExpert()
+
+
+TOY_IMAGE_SHAPE = (2, 36, 36)  # the smallest size the harness CNN (kernels 8/4/3, strides 4/2/1) takes
+
+
+class PointReachImageEnv(PointReachEnv):
+    """The same task seen through a picture: proprioception (the point) + a 2x36x36 image
+    whose channel 0 shows the goal and channel 1 the point as Gaussian blobs. The goal is in
+    the pixels only, as the object is in ManiSkill's rgbd mode."""
+
+    obs_keys = ("robot0_eef_pos", "image")
+    obs_key_sizes = (2, int(np.prod(TOY_IMAGE_SHAPE)))
+
+    def __init__(self, horizon: int) -> None:
+        super().__init__(horizon)
+        self.image_shape = TOY_IMAGE_SHAPE
+        self.image_offset = 2
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (2 + int(np.prod(TOY_IMAGE_SHAPE)),), np.float32)
+        axis = np.linspace(-1.2, 1.2, TOY_IMAGE_SHAPE[1])
+        self._grid = np.stack(np.meshgrid(axis, axis, indexing="xy"), axis=-1)
+
+    def _blob(self, point: np.ndarray) -> np.ndarray:
+        return np.exp(-((self._grid - point) ** 2).sum(-1) / 0.02)
+
+    def _obs(self) -> np.ndarray:
+        image = np.stack([self._blob(self.goal), self._blob(self.pos)])
+        return np.concatenate([self.pos, image.ravel()]).astype(np.float32)
+
+
+class PointReachStateExpert(PointReachExpert):
+    """Reads the goal from the simulator (privileged), not from the observation."""
+
+    def act(self, obs, env):
+        raw = env.unwrapped
+        return np.clip((raw.goal - raw.pos) * 5.0, -1, 1).astype(np.float32)
+
+
+@register_task("toy_reach_rgbd")
+class ToyReachImageTask(ToyReachTask):
+    name = "toy_reach_rgbd"
+    image_shape = TOY_IMAGE_SHAPE
+
+    def make_env(self, horizon: int, **options) -> gym.Env:
+        return PointReachImageEnv(horizon)
+
+    def make_expert(self) -> PointReachStateExpert:
+        return PointReachStateExpert()
+
+
+ToyReachTask.obs_variants = {"state": "toy_reach", "rgbd": "toy_reach_rgbd"}

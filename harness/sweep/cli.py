@@ -76,9 +76,10 @@ def build_config(
     command: str,
     imports: list[str] | None = None,
     heartbeat_s: int = 60,
+    obs_mode: str | None = None,
 ) -> SweepConfig:
     from harness.launch.job_file import default_imports
-    from harness.registry import get_method, get_task
+    from harness.registry import get_method, get_task, task_name_for_obs_mode
     from harness.sweep.space import read_space_file
     from harness.sweep.study import SweepConfig, default_storage
 
@@ -91,7 +92,7 @@ def build_config(
     raw = read_space_file(space_path)
     method = method or raw.get("method") or "e2dt"
     get_method(method)
-    task = task or raw.get("task") or "nut_assembly"
+    task = task_name_for_obs_mode(task or raw.get("task") or "nut_assembly", obs_mode)
     get_task(task)
     budget = budget or raw.get("budget") or "quick"
     mode = mode or raw.get("mode") or "tpe"
@@ -236,6 +237,7 @@ def _fmt(value: Any) -> str:
 def sweep_command(
     method: Annotated[str | None, typer.Option(help="method whose hyperparameters are swept (default: the space's, else e2dt)")] = None,
     task: Annotated[str | None, typer.Option(help="task (default: the space's, else nut_assembly)")] = None,
+    obs_mode: Annotated[str | None, typer.Option(help="observation mode of the task: state or rgbd (ManiSkill; default: the task's)")] = None,
     space: Annotated[str | None, typer.Option(help="search space: a YAML path or a name in sweeps/ (default: sweeps/<method>_sensitivity.yaml)")] = None,
     trials: Annotated[int | None, typer.Option(help="finished trials the study ends with (tpe; default: the space's, else 40); grid: at most this many points")] = None,
     seeds_per_trial: Annotated[int | None, typer.Option(help="seeds (0..n-1) per trial; the objective is their mean final success (default: the space's, else 3)")] = None,
@@ -264,7 +266,7 @@ def sweep_command(
     from harness.launch import SlurmOptions
 
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    config = build_config(method, task, space, trials, seeds_per_trial, budget, storage, study, mode, results, data_dir, device, set_ or [], command)
+    config = build_config(method, task, space, trials, seeds_per_trial, budget, storage, study, mode, results, data_dir, device, set_ or [], command, obs_mode=obs_mode)
     if launcher not in LAUNCHERS:
         raise unknown_choice("launcher", launcher, LAUNCHERS)
     if device not in ("auto", "cpu", "cuda"):

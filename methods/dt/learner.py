@@ -36,7 +36,7 @@ class UpdateStats:
     window_nll: np.ndarray  # [B] per-window NLL sums (pre-update, with dropout), detached
 
 
-def shape_from_config(cfg: dict[str, Any], obs_dim: int, act_dim: int, horizon: int) -> DTShape:
+def shape_from_config(cfg: dict[str, Any], obs_dim: int, act_dim: int, horizon: int, image_shape: tuple[int, int, int] | None = None) -> DTShape:
     return DTShape(
         obs_dim=obs_dim,
         act_dim=act_dim,
@@ -48,6 +48,7 @@ def shape_from_config(cfg: dict[str, Any], obs_dim: int, act_dim: int, horizon: 
         dropout=float(cfg["dropout"]),
         log_std_min=float(cfg["log_std_min"]),
         log_std_max=float(cfg["log_std_max"]),
+        image_shape=image_shape,
     )
 
 

@@ -1,7 +1,8 @@
 """The Decision Transformer of the E²DT learner, in the style of Online DT (Zheng et al. 2022).
 
 Per time step t three tokens, in this order: return-to-go R̂_t, state s_t, action a_t. Each
-gets its own linear embedding plus a learned embedding of the absolute time step t, then a
+gets its own linear embedding (for image observations the state's is a small CNN,
+methods/obs_encoder.py) plus a learned embedding of the absolute time step t, then a
 LayerNorm; a causal GPT-style transformer (pre-norm blocks, dropout in attention, MLP and
 embeddings) runs over the 3L tokens of an L-step window. The action a_t is predicted from the
 final hidden state of the *state* token s_t, which attends to R̂_≤t, s_≤t and a_<t only.
@@ -22,6 +23,8 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
+from methods.obs_encoder import make_obs_encoder
+
 
 @dataclass(frozen=True)
 class DTShape:
@@ -35,6 +38,7 @@ class DTShape:
     dropout: float = 0.1
     log_std_min: float = -5.0
     log_std_max: float = 2.0
+    image_shape: tuple[int, int, int] | None = None  # image observations: a CNN embeds the state token
 
 
 class CausalSelfAttention(nn.Module):
@@ -84,7 +88,7 @@ class DecisionTransformer(nn.Module):
         self.shape = shape
         d = shape.embed_dim
         self.embed_rtg = nn.Linear(1, d)
-        self.embed_state = nn.Linear(shape.obs_dim, d)
+        self.embed_state = make_obs_encoder(shape.obs_dim, shape.image_shape, d)
         self.embed_action = nn.Linear(shape.act_dim, d)
         self.embed_timestep = nn.Embedding(shape.max_timestep, d)
         self.embed_ln = nn.LayerNorm(d)

@@ -15,6 +15,7 @@ from methods.dt.learner import DTLearner, UpdateStats, shape_from_config
 from methods.dt.policy import DTPolicy, target_return
 from methods.dt.replay import ReplayBuffer
 from methods.dt.sampler_api import ExperienceSampler, require
+from methods.obs_encoder import image_size
 from methods.obs_normalizer import ObsNormalizer
 
 TRAIN_COLUMNS = (
@@ -82,8 +83,8 @@ class DTFamilyMethod(Method):
         info, budget = ctx.task_info, ctx.budget
         if not ctx.dataset.trajectories:
             raise UserError("the offline logs hold no trajectories: the DT learner needs some to pretrain on")
-        normalizer = ObsNormalizer.from_dataset(ctx.dataset)
-        learner = DTLearner(shape_from_config(cfg, info.obs_dim, info.act_dim, info.horizon), cfg, normalizer, ctx.device)
+        normalizer = ObsNormalizer.from_dataset(ctx.dataset, image_size(info.image_shape))
+        learner = DTLearner(shape_from_config(cfg, info.obs_dim, info.act_dim, info.horizon, info.image_shape), cfg, normalizer, ctx.device)
         buffer = initial_buffer(ctx.dataset, int(cfg["buffer_capacity"]), int(cfg["H"]))
         n_stages = len(info.stage_names)
         sampler = self.sampler_cls(cfg, ctx.spec.seed, n_stages, ctx.log_selection)
