@@ -112,6 +112,18 @@ def test_refresh_every_K_updates_and_when_Y_is_evicted():
     assert len(rows) == 4 and rows[-1]["update"] == 13 and rows[-1]["N"] == 15  # the whole (small) buffer
 
 
+def test_importance_weights_off_keeps_the_mixed_batch_and_weights_it_uniformly():
+    batches = {}
+    for flag in (True, False):
+        cfg = _cfg(importance_weights=flag)
+        buffer, learner = _setup(cfg)
+        batches[flag] = _sampler(E2DTSampler, cfg, []).sample(buffer, learner, 10, 0)
+    on, off = batches[True], batches[False]
+    assert np.array_equal(on.ids, off.ids) and on.from_selected[:7].all()  # floor(0.7 * 10) draws from Y
+    assert np.all(off.weights == 1.0) and not np.allclose(on.weights, 1.0)
+    assert on.weights[on.from_selected].max() < on.weights[~on.from_selected].min()  # the debiasing down-weights Y
+
+
 def _first_refresh(cls, cfg, monkeypatch=None, calls=None):
     buffer, learner = _setup(cfg)
     rows = []

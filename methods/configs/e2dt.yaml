@@ -20,6 +20,7 @@ defaults:
   gamma: 0.99              # discount of the window return G(w)
   stage_smoothing: 1.0     # add-α smoothing of the stage counts in the rarity score
   self_normalise: true     # importance weights divided by their batch mean
+  importance_weights: true # false: all ω = 1, the mixed batch as drawn (not the paper's; see methods/README.md)
   redundancy_threshold: 0.9
 budgets:
   smoke:

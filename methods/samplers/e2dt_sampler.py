@@ -57,6 +57,7 @@ class E2DTSampler(ExperienceSampler):
         require(cfg, "stage_source", cfg.get("stage_source") in ("env", "kmeans"), "env, kmeans")
         require(cfg, "kmeans_stages", isinstance(cfg.get("kmeans_stages"), int) and cfg["kmeans_stages"] >= 0, "an integer >= 0 (0: the task's number of stages)")
         require(cfg, "self_normalise", isinstance(cfg.get("self_normalise"), bool), "true, false")
+        require(cfg, "importance_weights", isinstance(cfg.get("importance_weights"), bool), "true, false")
 
     # the steps an ablation may replace
     def selection_quality(self, q: np.ndarray) -> np.ndarray:
@@ -94,7 +95,10 @@ class E2DTSampler(ExperienceSampler):
             y = self.refresh(buffer, learner, update)
         eta = float(self.cfg["eta"])
         ids = mixed_batch_indices(self.rng, y, buffer.n_windows, batch_size, eta)
-        weights = debiased_weights(ids, y, buffer.n_windows, eta, self_normalise=bool(self.cfg["self_normalise"]))
+        if self.cfg["importance_weights"]:
+            weights = debiased_weights(ids, y, buffer.n_windows, eta, self_normalise=bool(self.cfg["self_normalise"]))
+        else:  # not the paper's: the mixed batch as drawn, every window weighted 1 (biased towards Y)
+            weights = np.ones(len(ids))
         return SampledBatch(ids, weights, np.isin(ids, y))
 
     def state_dict(self) -> dict[str, Any]:
