@@ -77,7 +77,7 @@ def test_obs_mode_picks_the_task_variant_and_rejects_unknown_modes():
         expand_jobs("dt", "lift", "0", "smoke", [], obs_mode="rgbd")
 
 
-@pytest.mark.parametrize("method", ["bc", "dt", "e2dt"])
+@pytest.mark.parametrize("method", ["bc", "dt", "e2dt", "sac"])
 def test_methods_run_end_to_end_on_image_observations(tmp_path, monkeypatch, method):
     monkeypatch.setenv("HARNESS_TORCH_THREADS", "1")
     outcome = run_one(RunSpec(method, "toy_reach_rgbd", 0, "smoke"), tmp_path / "results", tmp_path / "data", device="cpu", show_progress=False)
@@ -96,3 +96,16 @@ def test_bench_encoder_times_both_modes():
     rows = run(console_print=lines.append, budget="smoke", repeats=1)
     assert [r["mode"] for r in rows] == ["state", "rgbd"] and all(r["update_ms"] > 0 and r["act_ms"] > 0 for r in rows)
     assert rows[1]["params"] > rows[0]["params"] and len(lines) == 4
+
+
+def test_sac_puts_the_cnn_in_front_of_actor_and_critic(tmp_path, monkeypatch):
+    from stable_baselines3 import SAC
+
+    from methods.her.image_features import ImageFeatures
+
+    monkeypatch.setenv("HARNESS_TORCH_THREADS", "1")
+    outcome = run_one(RunSpec("sac", "toy_reach_rgbd", 1, "smoke"), tmp_path / "results", tmp_path / "data", device="cpu", show_progress=False)
+    assert outcome.state == "done"
+    saved = sorted((outcome.folder / "checkpoints").glob("sb3_model-*.zip"))[-1]
+    policy = SAC.load(saved, device="cpu").policy
+    assert isinstance(policy.actor.features_extractor, ImageFeatures) and isinstance(policy.critic.features_extractor, ImageFeatures)

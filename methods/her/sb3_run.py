@@ -76,6 +76,11 @@ def sac_kwargs(cfg: dict[str, Any], ctx: TrainContext, goal_conditioned: bool) -
         "device": ctx.device,
         "verbose": 0,
     }
+    image_shape = ctx.task_info.image_shape
+    if image_shape is not None and not goal_conditioned:
+        from methods.her.image_features import ImageFeatures
+
+        kwargs["policy_kwargs"] |= {"features_extractor_class": ImageFeatures, "features_extractor_kwargs": {"image_shape": tuple(image_shape)}}
     if goal_conditioned:
         kwargs["replay_buffer_class"] = HerReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": int(cfg["n_sampled_goal"]), "goal_selection_strategy": str(cfg["goal_selection_strategy"])}
