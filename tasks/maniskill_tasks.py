@@ -175,8 +175,8 @@ class PegInsertionTask(ManiSkillTask):
 class RotateValveTask(ManiSkillTask):
     """RotateValveLevel0-v1: turn the 3-spoke valve by pi/2 with the three-finger D'Claw hand (joint-delta control).
 
-    Level 0 (the tri-valve, success at pi/2) stands in for the paper's "initiating rotation"
-    phase; Level 1 (3-5 spokes, pi) needs a longer finger gait than one or two push strokes."""
+    Level 0 (success at pi/2) stands in for the paper's "initiating rotation" phase: one or two
+    synchronised push strokes of the three fingertips (tasks/experts/maniskill_valve.py)."""
 
     name = "rotate_valve"
     paper_name = "RotateValve"
@@ -184,7 +184,7 @@ class RotateValveTask(ManiSkillTask):
     control_mode = "pd_joint_delta_pos"
     stage_names = stages.VALVE_STAGES
     stage_fn = staticmethod(stages.rotate_valve_stage)
-    default_horizon = 150  # ManiSkill's is 80; the expert needs 45-140 steps (one or two push strokes)
+    default_horizon = 150  # ManiSkill's is 80; the expert needs 50-125 steps (one or two push strokes), 131 at most with noise
 
     def make_expert(self) -> ExpertPolicy:
         from tasks.experts.maniskill_valve import ValveExpert

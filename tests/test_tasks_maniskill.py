@@ -162,6 +162,32 @@ def test_truncation_at_horizon_and_no_termination_on_success():
     assert stages[0] == 0 and 1 in stages  # reach, then grasp on the way to the goal
 
 
+def test_rotate_valve_expert_turns_the_valve():
+    """The D'Claw finger-gait expert reaches ManiSkill's success (valve turned by pi/2) on at least
+    2 of 3 seeded episodes; seeds 0-2 need one push stroke (seed 0) and two (seeds 1, 2)."""
+    task = get_task("rotate_valve")
+    assert task.env_id == "RotateValveLevel0-v1"
+    env = task.make_env(task.default_horizon)
+    expert = task.make_expert()
+    turned = []
+    for seed in (0, 1, 2):
+        obs, info = env.reset(seed=seed)
+        expert.reset(env, np.random.default_rng(seed))
+        stages = [info["stage"]]
+        for _ in range(task.default_horizon):
+            action = expert.act(obs, env)
+            assert action.shape == (9,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1)
+            obs, _, _, _, info = env.step(action)
+            stages.append(info["stage"])
+            if info["success"]:
+                break
+        turned.append(info["success"])
+        if info["success"]:
+            assert stages[-1] == len(task.stage_names) - 1 and 2 in stages  # "rotating" on the way to "turned"
+    env.close()
+    assert sum(turned) >= 2, turned
+
+
 def test_rgbd_step_shapes_and_dtypes():
     env = get_task("pick_cube_rgbd").make_env(5)
     raw = env.unwrapped
