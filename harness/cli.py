@@ -36,10 +36,18 @@ def list_command() -> None:
     tasks = Table(title="tasks")
     for col in ("name", "suite", "paper name", "horizon", "stages"):
         tasks.add_column(col)
+    with_modes: dict[str, list[str]] = {}
     for name in task_names():
         task = get_task(name)
         tasks.add_row(name, task.suite, task.paper_name, str(task.default_horizon), ", ".join(task.stage_names))
+        modes = task.obs_modes()
+        if modes.get("state") == name:  # list the other modes once, under the state task's name
+            for mode, variant in modes.items():
+                if variant != name:
+                    with_modes.setdefault(mode, []).append(f"{name} -> {variant}")
     console.print(tasks)
+    for mode, pairs in sorted(with_modes.items()):
+        console.print(f"--obs-mode {mode} (default: state) runs: {', '.join(pairs)}", soft_wrap=True, highlight=False)
     budgets = Table(title="budget profiles")
     fields = ("dataset_episodes", "offline_steps", "online_steps", "eval_every", "eval_episodes", "horizon")
     for col in ("name",) + fields:

@@ -46,5 +46,5 @@ def test_corrupt_dataset_file_is_a_user_error(tmp_path):
 def test_list_shows_methods_tasks_budgets():
     proc = harness("list")
     assert proc.returncode == 0, proc.stderr
-    for word in ("methods", "tasks", "budget profiles", "bc", "lift", "nut_assembly", "smoke", "quick", "paper"):
+    for word in ("methods", "tasks", "budget profiles", "bc", "lift", "nut_assembly", "smoke", "quick", "paper", "--obs-mode rgbd", "pick_cube -> pick_cube_rgbd"):
         assert word in proc.stdout
