@@ -7,12 +7,9 @@ import pytest
 from harness.runner import run_one
 from harness.spec import RunSpec
 from harness.store import PARTIAL, RunStore
+from tests.crash_helpers import killed_after_evaluation
 
 TIMING_COLUMNS = ["wall_s", "eval_wall_s", "embed_s", "uncertainty_s", "quality_s", "dpp_s", "refresh_s"]
-
-
-class _Crash(RuntimeError):
-    pass
 
 
 def _run(method, results, data_dir, **kw):
@@ -32,24 +29,9 @@ def test_resume_after_crash_gives_identical_records(method, crash_at, tmp_path, 
     reference = _run(method, tmp_path / "reference", data_dir)
     assert reference.state == "done"
 
-    from harness import method_api
-
-    original = method_api.TrainContext.evaluate_if_due
-    calls = {"n": 0}
-
-    def crashing(self, policy):
-        row = original(self, policy)
-        if row is not None:
-            calls["n"] += 1
-            if calls["n"] == crash_at:  # after this evaluation, before its checkpoint
-                raise _Crash("simulated kill")
-        return row
-
     results = tmp_path / "results"
-    monkeypatch.setattr(method_api.TrainContext, "evaluate_if_due", crashing)
-    with pytest.raises(_Crash):
+    with killed_after_evaluation(monkeypatch, crash_at):  # after this evaluation, before its checkpoint
         _run(method, results, data_dir, checkpoint_every_s=0.0)
-    monkeypatch.setattr(method_api.TrainContext, "evaluate_if_due", original)
     folder = RunStore(results).folder(RunSpec(method, "toy_reach", 0, "smoke"))
     assert folder.state() == PARTIAL and folder.status()["state"] == "failed"
     resumed = _run(method, results, data_dir, checkpoint_every_s=0.0)

@@ -17,6 +17,7 @@ from harness.runner import run_one
 from harness.spec import RunSpec
 from harness.store import PARTIAL, RunStore
 from tests.cli_helpers import ROOT, harness
+from tests.crash_helpers import killed_after_evaluation
 
 ONE_THREAD = {"HARNESS_TORCH_THREADS": "1"}
 
@@ -43,10 +44,6 @@ def toy_goals(monkeypatch):
     monkeypatch.setattr(ToyReachTask, "goal_view", _toy_goal_view)
 
 
-class _Crash(RuntimeError):
-    pass
-
-
 def _run(method, results, data_dir, **kw):
     return run_one(RunSpec(method, "toy_reach", 0, "smoke"), results, data_dir, device="cpu", show_progress=False, **kw)
 
@@ -66,24 +63,9 @@ def test_crash_mid_online_resumes_to_identical_records(method, toy_goals, tmp_pa
     config = json.loads((reference.folder / "config.json").read_text())["config"]
     assert config["net_arch"] == [32, 32] and config["batch_size"] == 32
 
-    from harness import method_api
-
-    original = method_api.TrainContext.evaluate_if_due
-    calls = {"n": 0}
-
-    def crashing(self, policy):
-        row = original(self, policy)
-        if row is not None:
-            calls["n"] += 1
-            if calls["n"] == 3:  # the final evaluation: the last checkpoint is the episode boundary at step 40
-                raise _Crash("simulated kill")
-        return row
-
     results = tmp_path / "results"
-    monkeypatch.setattr(method_api.TrainContext, "evaluate_if_due", crashing)
-    with pytest.raises(_Crash):
+    with killed_after_evaluation(monkeypatch, 3):  # the final evaluation: the last checkpoint is the episode boundary at step 40
         _run(method, results, data_dir, checkpoint_every_s=0.0)
-    monkeypatch.setattr(method_api.TrainContext, "evaluate_if_due", original)
     folder = RunStore(results).folder(RunSpec(method, "toy_reach", 0, "smoke"))
     assert folder.state() == PARTIAL
     assert folder.load_checkpoint()["harness"]["env_steps"] == 40

@@ -9,6 +9,7 @@ from harness.errors import UserError
 from harness.runner import run_one
 from harness.spec import RunSpec
 from harness.store import DONE, NEW, PARTIAL, RunFolder, RunStore
+from tests.crash_helpers import killed_after_evaluation
 
 
 def test_atomic_json_leaves_no_temp_files(tmp_path):
@@ -69,31 +70,12 @@ def test_run_writes_complete_record_and_skips_when_done(results_dir, data_dir):
     assert again.state == "skipped"
 
 
-class _Crash(RuntimeError):
-    pass
-
-
 def test_resume_after_crash_gives_identical_records(results_dir, data_dir, tmp_path, monkeypatch):
     reference = _run(tmp_path / "reference", data_dir)
     assert reference.state == "done"
 
-    from harness import method_api
-
-    original = method_api.TrainContext.evaluate_if_due
-    calls = {"n": 0}
-
-    def crashing(self, policy):
-        row = original(self, policy)
-        if row is not None:
-            calls["n"] += 1
-            if calls["n"] == 2:  # after the second evaluation and its checkpoint is NOT yet saved
-                raise _Crash("simulated kill")
-        return row
-
-    monkeypatch.setattr(method_api.TrainContext, "evaluate_if_due", crashing)
-    with pytest.raises(_Crash):
+    with killed_after_evaluation(monkeypatch, 2):  # after the second evaluation, before its checkpoint
         _run(results_dir, data_dir, checkpoint_every_s=0.0)
-    monkeypatch.setattr(method_api.TrainContext, "evaluate_if_due", original)
     folder = RunStore(results_dir).folder(RunSpec("bc", "toy_reach", 0, "smoke"))
     assert folder.state() == PARTIAL and folder.status()["state"] == "failed"
     assert "simulated kill" in folder.status()["reason"]
