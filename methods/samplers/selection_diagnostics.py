@@ -24,15 +24,20 @@ DIVERSITY_JITTER = 1e-10
 """Added to the diagonal of S_Y before slogdet so exact duplicates give a tiny positive det, not -inf."""
 
 
+def _selected_embeddings(z_y: ArrayLike) -> np.ndarray:
+    z = np.asarray(z_y, dtype=np.float64)
+    if z.ndim != 2:
+        raise ValueError(f"z_y must be a 2-D array [|Y|, d], got shape {z.shape}")
+    return z
+
+
 def diversity(z_y: ArrayLike, sigma: float) -> float:
     """exp(log det(S_Y + εI) / |Y|) with ε = DIVERSITY_JITTER, clipped to (0, 1]; 1.0 for |Y| ≤ 1.
 
     Exact duplicates in Y give about ε^{1/|Y|} per duplicated pair (e.g. 1e-5 for two
     identical windows), far apart windows give 1.
     """
-    z = np.asarray(z_y, dtype=np.float64)
-    if z.ndim != 2:
-        raise ValueError(f"z_y must be a 2-D array [|Y|, d], got shape {z.shape}")
+    z = _selected_embeddings(z_y)
     n = z.shape[0]
     if n <= 1:
         return 1.0
@@ -47,9 +52,7 @@ def redundancy(z_y: ArrayLike, sigma: float, threshold: float = 0.9) -> float:
     """Fraction of Y that has at least one *other* member j with S_ij ≥ `threshold` (0.0 for |Y| ≤ 1)."""
     if not 0.0 < threshold <= 1.0:
         raise ValueError(f"threshold must be in (0, 1], got {threshold!r}")
-    z = np.asarray(z_y, dtype=np.float64)
-    if z.ndim != 2:
-        raise ValueError(f"z_y must be a 2-D array [|Y|, d], got shape {z.shape}")
+    z = _selected_embeddings(z_y)
     n = z.shape[0]
     if n <= 1:
         return 0.0
