@@ -31,43 +31,44 @@ def _best_seconds(fn: Callable[[], Any], repeats: int) -> float:
     return best
 
 
+def _time_mode(mode: str, cfg: dict[str, Any], repeats: int, act_dim: int) -> dict[str, Any]:
+    """One row: update and act time of the DT at `cfg`'s sizes for observation mode `mode`."""
+    obs_dim, image_shape = MODES[mode]
+    batch, context = int(cfg["batch_size"]), int(cfg["H"])
+    shape = DTShape(obs_dim=obs_dim, act_dim=act_dim, context=context, max_timestep=101, embed_dim=int(cfg["embed_dim"]), n_layers=int(cfg["n_layers"]), n_heads=int(cfg["n_heads"]), image_shape=image_shape)
+    model = DecisionTransformer(shape)
+    optimizer = torch.optim.AdamW(model.parameters(), lr=1e-4)
+    states, actions = torch.rand(batch, context, obs_dim), torch.rand(batch, context, act_dim) * 2 - 1
+    rtg, steps = torch.zeros(batch, context, 1), torch.arange(context).repeat(batch, 1)
+
+    def update() -> None:
+        out = model(rtg, states, actions, steps)
+        loss = -gaussian_log_prob(actions, out.mu, out.log_std).mean()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+
+    @torch.no_grad()
+    def act() -> None:
+        model(rtg[:1], states[:1], actions[:1], steps[:1])
+
+    return {
+        "mode": mode,
+        "obs_dim": obs_dim,
+        "batch": batch,
+        "H": context,
+        "update_ms": 1000 * _best_seconds(update, repeats),
+        "act_ms": 1000 * _best_seconds(act, repeats),
+        "params": sum(p.numel() for p in model.parameters()),
+        "threads": torch.get_num_threads(),
+    }
+
+
 def bench_encoder(budget: str = "quick", repeats: int = 5, threads: int = 1, act_dim: int = 7) -> list[dict[str, Any]]:
     cfg = resolve_config("dt", None, budget, ())
     torch.set_num_threads(int(threads))
     torch.manual_seed(0)
-    batch, context = int(cfg["batch_size"]), int(cfg["H"])
-    rows = []
-    for mode, (obs_dim, image_shape) in MODES.items():
-        shape = DTShape(obs_dim=obs_dim, act_dim=act_dim, context=context, max_timestep=101, embed_dim=int(cfg["embed_dim"]), n_layers=int(cfg["n_layers"]), n_heads=int(cfg["n_heads"]), image_shape=image_shape)
-        model = DecisionTransformer(shape)
-        optimizer = torch.optim.AdamW(model.parameters(), lr=1e-4)
-        states, actions = torch.rand(batch, context, obs_dim), torch.rand(batch, context, act_dim) * 2 - 1
-        rtg, steps = torch.zeros(batch, context, 1), torch.arange(context).repeat(batch, 1)
-
-        def update() -> None:
-            out = model(rtg, states, actions, steps)
-            loss = -gaussian_log_prob(actions, out.mu, out.log_std).mean()
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-
-        @torch.no_grad()
-        def act() -> None:
-            model(rtg[:1], states[:1], actions[:1], steps[:1])
-
-        rows.append(
-            {
-                "mode": mode,
-                "obs_dim": obs_dim,
-                "batch": batch,
-                "H": context,
-                "update_ms": 1000 * _best_seconds(update, repeats),
-                "act_ms": 1000 * _best_seconds(act, repeats),
-                "params": sum(p.numel() for p in model.parameters()),
-                "threads": torch.get_num_threads(),
-            }
-        )
-    return rows
+    return [_time_mode(mode, cfg, repeats, act_dim) for mode in MODES]
 
 
 @register_benchmark("encoder")
