@@ -1,4 +1,4 @@
-"""Registries of methods, tasks and benchmarks; discovery by importing `methods` and `tasks`.
+"""Registries of methods, tasks and benchmarks; discovery by importing `methods`, `tasks` and `benchmarks`.
 
 `methods/` and `tasks/` never import each other: they meet here.
 """
@@ -45,12 +45,12 @@ def register_benchmark(name: str) -> Callable[[T], T]:
 
 
 def discover() -> None:
-    """Import the `methods` and `tasks` packages so that every module registers itself."""
+    """Import the `methods`, `tasks` and `benchmarks` packages so that every module registers itself."""
     global _discovered
     if _discovered:
         return
     _discovered = True
-    for package in ("methods", "tasks"):
+    for package in ("methods", "tasks", "benchmarks"):
         importlib.import_module(package)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from methods.samplers.debiased_weights import debiased_weights, effective_eta, mixed_batch_indices, n_from_selected, sample_debiased_batch
+from methods.selection.debiased_weights import debiased_weights, effective_eta, mixed_batch_indices, n_from_selected, sample_debiased_batch
 
 BUFFER = 60
 SELECTED = np.array([3, 7, 11, 19, 23, 31, 37, 41, 47, 53, 57, 59])

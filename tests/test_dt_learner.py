@@ -141,7 +141,7 @@ def test_uniform_window_sampling_covers_every_window_uniformly():
     """Chi-square goodness of fit of 40k uniform draws over the 23 windows of three trajectories."""
     from scipy import stats
 
-    from methods.dt.sampler_api import ExperienceSampler
+    from methods.dt.sampling.sampler_api import ExperienceSampler
 
     buffer = ReplayBuffer(10, H)
     for T, s in ((5, 0), (11, 1), (7, 2)):

@@ -10,15 +10,15 @@ from harness.errors import UserError
 from harness.method_config import resolve_config
 from methods.dt.learner import DTLearner, shape_from_config
 from methods.dt.replay import ReplayBuffer
-from methods.dt.selection_record import SELECTION_COLUMNS
+from methods.dt.sampling import e2dt_sampler as e2dt_module
+from methods.dt.sampling.diversity_only import DiversityOnlySampler
+from methods.dt.sampling.e2dt_sampler import E2DTSampler
+from methods.dt.sampling.quality_only import QualityOnlySampler
+from methods.dt.sampling.selection_record import SELECTION_COLUMNS
+from methods.dt.sampling.uniform import UniformSampler
 from methods.obs_normalizer import ObsNormalizer
-from methods.samplers import e2dt_sampler as e2dt_module
-from methods.samplers.debiased_weights import debiased_weights
-from methods.samplers.diversity_only import DiversityOnlySampler
-from methods.samplers.e2dt_sampler import E2DTSampler
-from methods.samplers.kdpp_greedy import greedy_kdpp_map
-from methods.samplers.quality_only import QualityOnlySampler
-from methods.samplers.uniform import UniformSampler
+from methods.selection.debiased_weights import debiased_weights
+from methods.selection.kdpp_greedy import greedy_kdpp_map
 
 OBS, ACT, N_STAGES = 4, 2, 3
 
@@ -80,7 +80,7 @@ def test_refresh_writes_a_row_with_the_documented_columns_and_selects_k_windows(
     signals, selected = sampler.last_signals, sampler.last_selected
     assert row["q_mean_Y"] == pytest.approx(float(signals.quality[selected].mean()))
     # the k-DPP picks on the pool's own signals, with σ from the median heuristic
-    from methods.samplers.joint_kernel import median_bandwidth
+    from methods.selection.joint_kernel import median_bandwidth
 
     sigma = median_bandwidth(signals.z, max_points=cfg["median_max_points"], rng=np.random.default_rng(0))
     assert row["sigma"] > 0 and sigma > 0

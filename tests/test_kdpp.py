@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-from methods.samplers.joint_kernel import joint_kernel_submatrix, median_bandwidth, rbf_similarity
-from methods.samplers.kdpp_greedy import KDPPSelection, greedy_kdpp_map, greedy_kdpp_map_naive
+from methods.selection.joint_kernel import joint_kernel_submatrix, median_bandwidth, rbf_similarity
+from methods.selection.kdpp_greedy import KDPPSelection, greedy_kdpp_map, greedy_kdpp_map_naive
 
 LAM = 1e-3
 
@@ -196,8 +196,8 @@ def test_median_bandwidth_is_the_median_pairwise_distance() -> None:
 
 
 def test_bench_dpp_rows_and_registered_table() -> None:
+    from benchmarks import bench_dpp as bench
     from harness import registry
-    from methods.samplers import bench_dpp as bench
 
     assert registry._BENCHMARKS["dpp"] is bench.run  # registered on import (no full discovery needed)
     rows = bench.bench_dpp(sizes=(300,), d=16, repeats=1, measure_memory=False)

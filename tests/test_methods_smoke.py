@@ -13,7 +13,7 @@ import pytest
 from harness.errors import UserError
 from harness.runner import run_one
 from harness.spec import RunSpec
-from methods.dt.selection_record import SELECTION_COLUMNS
+from methods.dt.sampling.selection_record import SELECTION_COLUMNS
 from methods.dt.training import TRAIN_COLUMNS
 
 DT_METHODS = ("dt", "e2dt", "e2dt-quality-only", "e2dt-diversity-only", "relo")

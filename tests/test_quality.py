@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from methods.samplers.quality import (
+from methods.selection.quality import (
     check_quality_weights,
     composite_quality,
     discounted_window_return,

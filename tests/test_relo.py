@@ -8,8 +8,8 @@ from scipy import stats
 
 from harness.errors import UserError
 from methods.dt.replay import BufferChange
-from methods.dt.selection_record import SELECTION_COLUMNS
-from methods.samplers.relo import ReLoSampler, importance_weights, prioritised_probabilities, reducible_loss_priorities
+from methods.dt.sampling.relo import ReLoSampler, importance_weights, prioritised_probabilities, reducible_loss_priorities
+from methods.dt.sampling.selection_record import SELECTION_COLUMNS
 from tests.test_e2dt_sampler import N_STAGES, _cfg, _one_torch_thread, _setup  # noqa: F401 - the fixture applies here too
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from methods.samplers.selection_diagnostics import diversity, redundancy, stage_histogram, stage_histograms, summarise_selection
+from methods.selection.selection_diagnostics import diversity, redundancy, stage_histogram, stage_histograms, summarise_selection
 
 
 def test_diversity_is_one_for_far_apart_windows_and_small_for_duplicates() -> None:

@@ -1,8 +1,8 @@
 """Decision Transformer (Online-DT style) with uniform replay: the paper's DT baseline."""
 
 from harness.registry import register_method
+from methods.dt.sampling.uniform import UniformSampler
 from methods.dt.training import DTFamilyMethod
-from methods.samplers.uniform import UniformSampler
 
 
 @register_method("dt")

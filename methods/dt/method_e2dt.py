@@ -1,8 +1,8 @@
 """E²DT: the DT learner with DT-guided k-DPP experience selection and debiased mixed replay."""
 
 from harness.registry import register_method
+from methods.dt.sampling.e2dt_sampler import E2DTSampler
 from methods.dt.training import DTFamilyMethod
-from methods.samplers.e2dt_sampler import E2DTSampler
 
 
 @register_method("e2dt")

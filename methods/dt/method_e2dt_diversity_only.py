@@ -1,8 +1,8 @@
 """E²DT ablation Diversity-Only: k-DPP with q(w) constant (latent diversity only); same mixed replay."""
 
 from harness.registry import register_method
+from methods.dt.sampling.diversity_only import DiversityOnlySampler
 from methods.dt.training import DTFamilyMethod
-from methods.samplers.diversity_only import DiversityOnlySampler
 
 
 @register_method("e2dt-diversity-only")

@@ -1,8 +1,8 @@
 """ReLo: the DT learner with replay prioritised by reducible loss (online minus lagged-target NLL)."""
 
 from harness.registry import register_method
+from methods.dt.sampling.relo import ReLoSampler
 from methods.dt.training import DTFamilyMethod
-from methods.samplers.relo import ReLoSampler
 
 
 @register_method("relo")

@@ -14,7 +14,7 @@ from harness.method_api import Method, TrainContext
 from methods.dt.learner import DTLearner, UpdateStats, shape_from_config
 from methods.dt.policy import DTPolicy, target_return
 from methods.dt.replay import ReplayBuffer
-from methods.dt.sampler_api import ExperienceSampler, require
+from methods.dt.sampling.sampler_api import ExperienceSampler, require
 from methods.obs_encoder import image_size
 from methods.obs_normalizer import ObsNormalizer
 

@@ -26,12 +26,12 @@ import torch
 
 from methods.dt.learner import DTLearner, UpdateStats
 from methods.dt.model import DecisionTransformer
-from methods.dt.pool_signals import score_pool
 from methods.dt.replay import BufferChange, ReplayBuffer, WindowBatch
-from methods.dt.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, require, seed_sequence
-from methods.dt.selection_record import draw_pool, log_refresh_row, sigma_of, subset_size
-from methods.samplers.quality_only import top_k_by_quality
-from methods.samplers.uniform import check_selection_config
+from methods.dt.sampling.pool_signals import score_pool
+from methods.dt.sampling.quality_only import top_k_by_quality
+from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, require, seed_sequence
+from methods.dt.sampling.selection_record import draw_pool, log_refresh_row, sigma_of, subset_size
+from methods.dt.sampling.uniform import check_selection_config
 
 
 def reducible_loss_priorities(online_nll: np.ndarray, target_nll: np.ndarray, eps: float) -> np.ndarray:

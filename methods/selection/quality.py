@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from methods.samplers.joint_kernel import as_rng
+from methods.selection.joint_kernel import as_rng
 
 __all__ = [
     "discounted_window_return",

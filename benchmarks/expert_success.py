@@ -1,6 +1,6 @@
 """Measure a task's scripted expert: success rate, mean return and episode lengths.
 
-    python -m tasks.experts.measure --task lift --episodes 20 [--noise 0.3] [--horizon H]
+    python -m benchmarks.expert_success --task lift --episodes 20 [--noise 0.3] [--horizon H]
 
 Episode i resets with seed `seed + i` and seeds the expert's (and the noise's) generator
 with the same number. `--noise` adds Gaussian noise of that standard deviation to all seven
@@ -51,7 +51,7 @@ def run_episode(env, expert, seed: int, noise: float, horizon: int) -> EpisodeRe
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m tasks.experts.measure", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.expert_success", description=__doc__.splitlines()[0])
     parser.add_argument("--task", required=True)
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--noise", type=float, default=0.0, help="Gaussian action-noise sigma (0.3 = the 'noisy' level)")

@@ -44,9 +44,9 @@ def _micro(task_name: str, budget_name: str, seed: int, repeats: int, data_dir: 
     from harness.offline_logs import LogsSpec, load_or_make_logs
     from harness.registry import get_task
     from methods.dt.learner import DTLearner, shape_from_config
+    from methods.dt.sampling.e2dt_sampler import E2DTSampler
     from methods.dt.training import initial_buffer
     from methods.obs_normalizer import ObsNormalizer
-    from methods.samplers.e2dt_sampler import E2DTSampler
 
     task, budget = get_task(task_name), get_budget(budget_name)
     task.check_available()

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from methods.samplers.e2dt_sampler import E2DTSampler
+from methods.dt.sampling.e2dt_sampler import E2DTSampler
 
 
 def top_k_by_quality(q: np.ndarray, k: int) -> np.ndarray:

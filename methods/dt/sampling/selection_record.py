@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from methods.samplers import selection_diagnostics as diag
-from methods.samplers.joint_kernel import median_bandwidth
+from methods.selection import selection_diagnostics as diag
+from methods.selection.joint_kernel import median_bandwidth
 
 SELECTION_COLUMNS = (
     "sampler", "refresh", "update", "buffer_windows", "buffer_trajectories", "N", "k", "sigma",

@@ -31,8 +31,8 @@ import numpy as np
 import torch
 
 from harness.registry import register_benchmark
-from methods.samplers.joint_kernel import median_bandwidth
-from methods.samplers.kdpp_greedy import greedy_kdpp_map, greedy_kdpp_map_naive
+from methods.selection.joint_kernel import median_bandwidth
+from methods.selection.kdpp_greedy import greedy_kdpp_map, greedy_kdpp_map_naive
 
 __all__ = ["bench_dpp", "bench_inputs", "fast_path_buffer_bytes", "measure_peak_rss_mib", "run"]
 
@@ -42,8 +42,8 @@ _MEMORY_PROBE = """
 import json, resource, sys
 import numpy as np, torch
 sys.path.insert(0, {root!r})
-from methods.samplers.bench_dpp import bench_inputs
-from methods.samplers.kdpp_greedy import greedy_kdpp_map
+from benchmarks.bench_dpp import bench_inputs
+from methods.selection.kdpp_greedy import greedy_kdpp_map
 
 def status_kib(field):
     with open("/proc/self/status") as f:

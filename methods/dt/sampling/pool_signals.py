@@ -13,7 +13,7 @@ import numpy as np
 
 from methods.dt.learner import DTLearner
 from methods.dt.replay import ReplayBuffer, WindowBatch
-from methods.samplers import quality as qf
+from methods.selection import quality as qf
 
 
 @dataclass

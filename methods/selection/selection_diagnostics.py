@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from methods.samplers.joint_kernel import rbf_similarity
+from methods.selection.joint_kernel import rbf_similarity
 
 __all__ = ["DIVERSITY_JITTER", "diversity", "redundancy", "stage_histogram", "StageHistograms", "stage_histograms", "summarise_selection"]
 

@@ -1,6 +1,6 @@
 """Env throughput of the ManiSkill tasks: raw ManiSkill vs the harness adapter, per task and obs mode.
 
-    python -m tasks.experts.maniskill_throughput [--steps 300] [--tasks pick_cube,stack_cube] [--modes state,rgbd]
+    python -m benchmarks.maniskill_throughput [--steps 300] [--tasks pick_cube,stack_cube] [--modes state,rgbd]
 
 Both sides step the same environment (same control mode, CPU simulation, render backend
 "none" for state and "cpu" for rgbd) with the same uniform random actions for `--steps` steps,

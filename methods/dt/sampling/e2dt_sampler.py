@@ -20,15 +20,15 @@ import numpy as np
 
 from harness.errors import UserError
 from methods.dt.learner import DTLearner
-from methods.dt.pool_signals import PoolSignals, score_pool
 from methods.dt.replay import ReplayBuffer
-from methods.dt.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, require, seed_sequence
-from methods.dt.selection_record import draw_pool, log_refresh_row, sigma_of, subset_size
-from methods.samplers.debiased_weights import debiased_weights, mixed_batch_indices
-from methods.samplers.joint_kernel import joint_kernel_submatrix
-from methods.samplers.kdpp_greedy import greedy_kdpp_map
-from methods.samplers.quality import check_quality_weights
-from methods.samplers.uniform import check_selection_config
+from methods.dt.sampling.pool_signals import PoolSignals, score_pool
+from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, require, seed_sequence
+from methods.dt.sampling.selection_record import draw_pool, log_refresh_row, sigma_of, subset_size
+from methods.dt.sampling.uniform import check_selection_config
+from methods.selection.debiased_weights import debiased_weights, mixed_batch_indices
+from methods.selection.joint_kernel import joint_kernel_submatrix
+from methods.selection.kdpp_greedy import greedy_kdpp_map
+from methods.selection.quality import check_quality_weights
 
 
 class E2DTSampler(ExperienceSampler):

@@ -57,7 +57,7 @@ import numpy as np
 import torch
 from numpy.typing import ArrayLike
 
-from methods.samplers.joint_kernel import median_bandwidth
+from methods.selection.joint_kernel import median_bandwidth
 
 __all__ = ["KDPPSelection", "greedy_kdpp_map", "greedy_kdpp_map_naive", "median_bandwidth", "default_min_gain"]
 
