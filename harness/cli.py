@@ -30,7 +30,9 @@ def list_command() -> None:
     for col in ("name", "what it is", "hyperparameters"):
         methods.add_column(col)
     for name in method_names():
-        doc = (sys.modules[get_method(name).__module__].__doc__ or "").strip().splitlines()
+        method = get_method(name)
+        # a method's own docstring (e.g. one row of a table of methods), else its module's
+        doc = (method.__dict__.get("__doc__") or sys.modules[method.__module__].__doc__ or "").strip().splitlines()
         methods.add_row(name, doc[0] if doc else "", str(len(default_config(name))))
     console.print(methods)
     tasks = Table(title="tasks")

@@ -102,3 +102,9 @@ def resolve_config(method: str, task: str, budget: str, overrides: tuple[tuple[s
         config.update((layer.get("budgets") or {}).get(budget) or {})
     config.update(dict(overrides))
     return config
+
+
+def require(cfg: dict[str, Any], key: str, ok: bool, valid: str) -> None:
+    """Raise the one-line UserError for a method config value that fails its check `ok`."""
+    if not ok:
+        raise UserError(f"method config: {key}={cfg.get(key)!r} is invalid (valid: {valid})")

@@ -1,6 +1,7 @@
 """The training loop shared by every DT-family method: offline pretraining on the shared logs,
 then online finetuning with rollouts appended to the replay buffer; the methods differ only in
-the experience sampler (see methods/README.md)."""
+the experience sampler, bound to each method name in methods/dt/sampling/method_table.py (this
+module imports no sampler: the table hands it the classes)."""
 
 from __future__ import annotations
 
@@ -11,10 +12,10 @@ import numpy as np
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 from harness.method_api import Method, TrainContext
+from harness.method_config import require
 from methods.dt.learner import DTLearner, UpdateStats, shape_from_config
 from methods.dt.policy import DTPolicy, target_return
 from methods.dt.replay import ReplayBuffer
-from methods.dt.sampling.sampler_api import ExperienceSampler, require
 from methods.obs_encoder import image_size
 from methods.obs_normalizer import ObsNormalizer
 
@@ -67,9 +68,11 @@ def evaluate(ctx: TrainContext, policy: DTPolicy) -> None:
 
 
 class DTFamilyMethod(Method):
-    """A DT learner with the experience sampler `sampler_cls` (set by each registered method)."""
+    """A DT learner with the experience sampler `sampler_cls`; both sampler classes are set for each
+    registered method by methods/dt/sampling/method_table.py (ExperienceSampler subclasses)."""
 
-    sampler_cls: type[ExperienceSampler] = ExperienceSampler
+    sampler_cls: type  # the method's sampler, online (and offline with select_during_pretraining)
+    pretraining_sampler_cls: type  # uniform windows for offline pretraining otherwise
 
     @classmethod
     def check_config(cls, config: dict[str, Any]) -> None:
@@ -88,7 +91,7 @@ class DTFamilyMethod(Method):
         buffer = initial_buffer(ctx.dataset, int(cfg["buffer_capacity"]), int(cfg["H"]))
         n_stages = len(info.stage_names)
         sampler = self.sampler_cls(cfg, ctx.spec.seed, n_stages, ctx.log_selection)
-        pretrain_sampler = sampler if cfg["select_during_pretraining"] else ExperienceSampler(cfg, ctx.spec.seed, n_stages, stream="pretraining")
+        pretrain_sampler = sampler if cfg["select_during_pretraining"] else self.pretraining_sampler_cls(cfg, ctx.spec.seed, n_stages, stream="pretraining")
         best = max(t.episode_return for t in ctx.dataset.trajectories)
         eval_policy = DTPolicy(learner, target_return(best, float(cfg["eval_target_mult"])), info.horizon, stochastic=False)
         rollout_policy = DTPolicy(learner, target_return(best, float(cfg["rollout_target_mult"])), info.horizon, stochastic=True)
@@ -114,7 +117,7 @@ class DTFamilyMethod(Method):
                 "counters": dict(counters),
             }
 
-        def train_step(chosen: ExperienceSampler) -> UpdateStats:
+        def train_step(chosen: Any) -> UpdateStats:
             # the refresh schedule of the sampler counts the updates it has served
             batch = chosen.sample(buffer, learner, batch_size, counters["sampler_updates"] if chosen is sampler else learner.updates)
             windows = buffer.windows(batch.ids)

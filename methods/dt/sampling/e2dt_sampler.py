@@ -19,11 +19,12 @@ from typing import Any
 import numpy as np
 
 from harness.errors import UserError
+from harness.method_config import require
 from methods.dt.learner import DTLearner
 from methods.dt.replay import ReplayBuffer
-from methods.dt.sampling.pool_signals import PoolSignals, score_pool
-from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, require, seed_sequence
-from methods.dt.sampling.selection_record import draw_pool, log_refresh_row, sigma_of, subset_size
+from methods.dt.sampling.pool_signals import PoolSignals, draw_pool, score_pool, sigma_of, subset_size
+from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, seed_sequence
+from methods.dt.sampling.selection_record import log_refresh_row
 from methods.dt.sampling.uniform import check_selection_config
 from methods.selection.debiased_weights import debiased_weights, mixed_batch_indices
 from methods.selection.joint_kernel import joint_kernel_submatrix

@@ -1,7 +1,8 @@
-"""The DT's signals on a candidate pool C of windows: embeddings z(w), the RTG-quantile score,
-stage labels and rarity, MC-dropout uncertainty and the composite quality q(w), with the wall
-time of each stage. Shared by the E²DT sampler (and its ablations) and by the diagnostics rows
-of the uniform and ReLo samplers."""
+"""A candidate pool C of windows: drawing it (draw_pool, subset_size, sigma_of) and the DT's
+signals on it (score_pool): embeddings z(w), the RTG-quantile score, stage labels and rarity,
+MC-dropout uncertainty and the composite quality q(w), with the wall time of each stage. Shared
+by the E²DT sampler (and its ablations) and by the diagnostics rows of the uniform and ReLo
+samplers."""
 
 from __future__ import annotations
 
@@ -14,6 +15,28 @@ import numpy as np
 from methods.dt.learner import DTLearner
 from methods.dt.replay import ReplayBuffer, WindowBatch
 from methods.selection import quality as qf
+from methods.selection.joint_kernel import median_bandwidth
+
+
+def draw_pool(n_windows: int, size: int, rng: np.random.Generator) -> np.ndarray:
+    """N distinct window ids drawn uniformly from D (all of D, in order, when |D| <= N)."""
+    if n_windows <= size:
+        return np.arange(n_windows, dtype=np.int64)
+    return np.sort(rng.choice(n_windows, size=size, replace=False)).astype(np.int64)
+
+
+def subset_size(cfg: dict[str, Any], pool: int) -> int:
+    """k = round(k_over_n · N) on the actual pool, at least 1 and at most the pool."""
+    return int(min(max(round(float(cfg["k_over_n"]) * pool), 1), pool))
+
+
+def sigma_of(cfg: dict[str, Any], z: np.ndarray, rng: np.random.Generator) -> float:
+    """`sigma: median` -> the median pairwise distance of the pool (on a subsample of
+    `median_max_points`), otherwise the configured number."""
+    value = cfg["sigma"]
+    if isinstance(value, str) and value.strip().lower() == "median":
+        return float(median_bandwidth(z, max_points=int(cfg["median_max_points"]), rng=rng)) if len(z) >= 2 else 1.0
+    return float(value)
 
 
 @dataclass

@@ -24,13 +24,14 @@ from typing import Any
 import numpy as np
 import torch
 
+from harness.method_config import require
 from methods.dt.learner import DTLearner, UpdateStats
 from methods.dt.model import DecisionTransformer
 from methods.dt.replay import BufferChange, ReplayBuffer, WindowBatch
-from methods.dt.sampling.pool_signals import score_pool
+from methods.dt.sampling.pool_signals import draw_pool, score_pool, sigma_of, subset_size
 from methods.dt.sampling.quality_only import top_k_by_quality
-from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, require, seed_sequence
-from methods.dt.sampling.selection_record import draw_pool, log_refresh_row, sigma_of, subset_size
+from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, seed_sequence
+from methods.dt.sampling.selection_record import log_refresh_row
 from methods.dt.sampling.uniform import check_selection_config
 
 

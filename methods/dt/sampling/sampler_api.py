@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from harness.errors import UserError
 from methods.dt.learner import DTLearner, UpdateStats
 from methods.dt.replay import BufferChange, ReplayBuffer, WindowBatch
 
@@ -31,11 +30,6 @@ class SampledBatch:
 def seed_sequence(seed: int, stream: str) -> np.random.Generator:
     """A Generator for one named random stream of a run (independent of the other streams)."""
     return np.random.default_rng([int(seed), zlib.crc32(stream.encode())])
-
-
-def require(cfg: dict[str, Any], key: str, ok: bool, valid: str) -> None:
-    if not ok:
-        raise UserError(f"method config: {key}={cfg.get(key)!r} is invalid (valid: {valid})")
 
 
 class ExperienceSampler:

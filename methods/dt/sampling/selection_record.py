@@ -33,7 +33,6 @@ from typing import Any
 import numpy as np
 
 from methods.selection import selection_diagnostics as diag
-from methods.selection.joint_kernel import median_bandwidth
 
 SELECTION_COLUMNS = (
     "sampler", "refresh", "update", "buffer_windows", "buffer_trajectories", "N", "k", "sigma",
@@ -42,27 +41,6 @@ SELECTION_COLUMNS = (
     "uncertainty_mean_Y", "uncertainty_mean_pool", "rarity_mean_Y", "rarity_mean_pool",
     "diversity", "redundancy", "log_det_L", "stage_hist_Y", "stage_hist_pool", "stages_covered_Y",
 )  # fmt: skip
-
-
-def draw_pool(n_windows: int, size: int, rng: np.random.Generator) -> np.ndarray:
-    """N distinct window ids drawn uniformly from D (all of D, in order, when |D| <= N)."""
-    if n_windows <= size:
-        return np.arange(n_windows, dtype=np.int64)
-    return np.sort(rng.choice(n_windows, size=size, replace=False)).astype(np.int64)
-
-
-def subset_size(cfg: dict[str, Any], pool: int) -> int:
-    """k = round(k_over_n · N) on the actual pool, at least 1 and at most the pool."""
-    return int(min(max(round(float(cfg["k_over_n"]) * pool), 1), pool))
-
-
-def sigma_of(cfg: dict[str, Any], z: np.ndarray, rng: np.random.Generator) -> float:
-    """`sigma: median` -> the median pairwise distance of the pool (on a subsample of
-    `median_max_points`), otherwise the configured number."""
-    value = cfg["sigma"]
-    if isinstance(value, str) and value.strip().lower() == "median":
-        return float(median_bandwidth(z, max_points=int(cfg["median_max_points"]), rng=rng)) if len(z) >= 2 else 1.0
-    return float(value)
 
 
 def _hist(labels: np.ndarray, n: int) -> str:

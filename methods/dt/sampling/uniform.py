@@ -16,11 +16,12 @@ from typing import Any
 
 import numpy as np
 
+from harness.method_config import require
 from methods.dt.learner import DTLearner
 from methods.dt.replay import ReplayBuffer
-from methods.dt.sampling.pool_signals import score_pool
-from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, require, seed_sequence
-from methods.dt.sampling.selection_record import draw_pool, log_refresh_row, sigma_of, subset_size
+from methods.dt.sampling.pool_signals import draw_pool, score_pool, sigma_of, subset_size
+from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, seed_sequence
+from methods.dt.sampling.selection_record import log_refresh_row
 
 
 def check_selection_config(cfg: dict[str, Any]) -> None:
