@@ -1,6 +1,7 @@
 """Measure a task's scripted expert: success rate, mean return and episode lengths.
 
-    python -m benchmarks.expert_success --task lift --episodes 20 [--noise 0.3] [--horizon H]
+    harness bench expert --set task=lift [--set episodes=20] [--set noise=0.3] [--set horizon=H] [--set verbose=true]
+    python -m benchmarks.expert_success --task lift --episodes 20 [--noise 0.3] [--horizon H]   (the same)
 
 Episode i resets with seed `seed + i` and seeds the expert's (and the noise's) generator
 with the same number. `--noise` adds Gaussian noise of that standard deviation to all seven
@@ -14,12 +15,14 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from harness.errors import UserError
-from harness.registry import get_task
+from harness.registry import get_task, register_benchmark
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,48 @@ def run_episode(env, expert, seed: int, noise: float, horizon: int) -> EpisodeRe
     return EpisodeResult(bool(info["success"]), first is not None, ret, length, first)
 
 
+def measure_expert(task: str, episodes: int = 20, noise: float = 0.0, horizon: int | None = None, seed: int = 0, verbose: bool = False, console_print: Callable[..., Any] = print) -> dict[str, Any]:
+    """Run `episodes` episodes of `task`'s scripted expert, print the summary lines, return them as a dict."""
+    adapter = get_task(task)
+    adapter.check_available()
+    horizon = horizon or adapter.default_horizon
+    env = adapter.make_env(horizon)
+    expert = adapter.make_expert()
+    start = time.perf_counter()
+    results = []
+    for i in range(episodes):
+        result = run_episode(env, expert, seed + i, noise, horizon)
+        results.append(result)
+        if verbose:
+            console_print(f"episode {i}: success_at_end={result.success_at_end} first_success={result.first_success} return={result.ret:.2f}")
+    elapsed = time.perf_counter() - start
+    env.close()
+    firsts = [r.first_success for r in results if r.first_success is not None]
+    steps = sum(r.length for r in results)
+    summary = {
+        "task": adapter.name,
+        "episodes": len(results),
+        "success_at_end": float(np.mean([r.success_at_end for r in results])),
+        "success_once": float(np.mean([r.success_once for r in results])),
+        "mean_return": float(np.mean([r.ret for r in results])),
+        "mean_episode_length": float(np.mean([r.length for r in results])),
+        "env_steps_per_s": steps / elapsed,
+    }
+    console_print(f"task={adapter.name} episodes={len(results)} noise={noise} horizon={horizon} seeds={seed}..{seed + len(results) - 1}")
+    console_print(f"success_at_end={summary['success_at_end']:.2f} success_once={summary['success_once']:.2f}")
+    console_print(f"mean_return={summary['mean_return']:.2f} mean_episode_length={summary['mean_episode_length']:.1f}")
+    if firsts:
+        console_print(f"steps_to_first_success: mean={np.mean(firsts):.1f} max={max(firsts)}")
+    console_print(f"env_steps_per_s={summary['env_steps_per_s']:.0f}")
+    return summary
+
+
+@register_benchmark("expert")
+def run(console_print: Callable[..., Any] = print, **kwargs: Any) -> dict[str, Any]:
+    """`harness bench expert --set task=lift [--set episodes=20 --set noise=0.3 ...]`."""
+    return measure_expert(console_print=console_print, **kwargs)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.expert_success", description=__doc__.splitlines()[0])
     parser.add_argument("--task", required=True)
@@ -60,31 +105,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--verbose", action="store_true", help="print one line per episode")
     args = parser.parse_args(argv)
     try:
-        task = get_task(args.task)
-        task.check_available()
+        measure_expert(args.task, args.episodes, args.noise, args.horizon, args.seed, args.verbose)
     except UserError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    horizon = args.horizon or task.default_horizon
-    env = task.make_env(horizon)
-    expert = task.make_expert()
-    start = time.perf_counter()
-    results = []
-    for i in range(args.episodes):
-        result = run_episode(env, expert, args.seed + i, args.noise, horizon)
-        results.append(result)
-        if args.verbose:
-            print(f"episode {i}: success_at_end={result.success_at_end} first_success={result.first_success} return={result.ret:.2f}")
-    elapsed = time.perf_counter() - start
-    env.close()
-    firsts = [r.first_success for r in results if r.first_success is not None]
-    steps = sum(r.length for r in results)
-    print(f"task={task.name} episodes={len(results)} noise={args.noise} horizon={horizon} seeds={args.seed}..{args.seed + len(results) - 1}")
-    print(f"success_at_end={np.mean([r.success_at_end for r in results]):.2f} success_once={np.mean([r.success_once for r in results]):.2f}")
-    print(f"mean_return={np.mean([r.ret for r in results]):.2f} mean_episode_length={np.mean([r.length for r in results]):.1f}")
-    if firsts:
-        print(f"steps_to_first_success: mean={np.mean(firsts):.1f} max={max(firsts)}")
-    print(f"env_steps_per_s={steps / elapsed:.0f}")
     return 0
 
 

@@ -1,6 +1,7 @@
 """Env throughput of the ManiSkill tasks: raw ManiSkill vs the harness adapter, per task and obs mode.
 
-    python -m benchmarks.maniskill_throughput [--steps 300] [--tasks pick_cube,stack_cube] [--modes state,rgbd]
+    harness bench maniskill_throughput [--set steps=300] [--set tasks=pick_cube,stack_cube] [--set modes=state,rgbd]
+    python -m benchmarks.maniskill_throughput [--steps 300] [--tasks pick_cube,stack_cube] [--modes state,rgbd]   (the same)
 
 Both sides step the same environment (same control mode, CPU simulation, render backend
 "none" for state and "cpu" for rgbd) with the same uniform random actions for `--steps` steps,
@@ -14,12 +15,16 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch
 from rich.console import Console
 from rich.table import Table
+
+from harness.registry import get_task, register_benchmark
 
 ASSET_FREE = ("pick_cube", "stack_cube", "peg_insertion", "rotate_valve")
 
@@ -63,27 +68,37 @@ def adapter_steps_per_s(task, mode: str, steps: int, horizon: int) -> float:
         env.close()
 
 
-def main(argv: list[str] | None = None) -> None:
-    from harness.registry import get_task
+def throughput_table(steps: int = 300, horizon: int = 50, tasks: str = ",".join(ASSET_FREE), modes: str = "state,rgbd") -> Table:
+    torch.set_num_threads(1)
+    table = Table(title=f"ManiSkill env throughput, steps/s (CPU sim, 1 env, {steps} random-action steps, reset every {horizon})")
+    for col in ("task", "env id", "controller", "obs mode", "raw ManiSkill", "harness adapter", "adapter / raw"):
+        table.add_column(col, justify="right")
+    for name in str(tasks).split(","):
+        task = get_task(name)
+        task.check_available()
+        for mode in str(modes).split(","):
+            raw = raw_steps_per_s(task, mode, steps, horizon)
+            adapter = adapter_steps_per_s(task, mode, steps, horizon)
+            table.add_row(name, task.env_id, task.control_mode, mode, f"{raw:.0f}", f"{adapter:.0f}", f"{adapter / raw:.2f}")
+    return table
 
+
+@register_benchmark("maniskill_throughput")
+def run(console_print: Callable[..., Any] = print, **kwargs: Any) -> Table:
+    """`harness bench maniskill_throughput [--set steps=300 --set tasks=pick_cube --set modes=state]`."""
+    table = throughput_table(**kwargs)
+    console_print(table)
+    return table
+
+
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--horizon", type=int, default=50)
     parser.add_argument("--tasks", default=",".join(ASSET_FREE))
     parser.add_argument("--modes", default="state,rgbd")
     args = parser.parse_args(argv)
-    torch.set_num_threads(1)
-    table = Table(title=f"ManiSkill env throughput, steps/s (CPU sim, 1 env, {args.steps} random-action steps, reset every {args.horizon})")
-    for col in ("task", "env id", "controller", "obs mode", "raw ManiSkill", "harness adapter", "adapter / raw"):
-        table.add_column(col, justify="right")
-    for name in args.tasks.split(","):
-        task = get_task(name)
-        task.check_available()
-        for mode in args.modes.split(","):
-            raw = raw_steps_per_s(task, mode, args.steps, args.horizon)
-            adapter = adapter_steps_per_s(task, mode, args.steps, args.horizon)
-            table.add_row(name, task.env_id, task.control_mode, mode, f"{raw:.0f}", f"{adapter:.0f}", f"{adapter / raw:.2f}")
-    Console(width=200).print(table)
+    Console(width=200).print(throughput_table(args.steps, args.horizon, args.tasks, args.modes))
 
 
 if __name__ == "__main__":

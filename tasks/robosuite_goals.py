@@ -35,14 +35,13 @@ always a success. Per task (obs layout: tasks/README.md; constants read from the
   cannot express; "released" is the finger opening (qpos[0] - qpos[1]) wider than cube A plus
   2 mm. Its agreement with robosuite's check is measured on the offline logs (methods/HER.md):
 
-      python -m tasks.robosuite_goals --task block_stack --budget quick --episodes 10
+      harness bench goal_agreement --set task=block_stack --set budget=quick --set episodes=10
 
 Observations and goals are float32; thresholds at exactly a boundary may round either way.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -301,34 +300,3 @@ def _goals(view: GoalView, obs: np.ndarray) -> dict[str, np.ndarray]:
 
 def _episode_any(view: GoalView, trajectories: list) -> list[bool]:
     return [bool(view.goal_success(**_goals(view, t.observations[1:])).any()) for t in trajectories]
-
-
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Agreement of a robosuite task's goal reward with robosuite's success check on the offline logs.")
-    parser.add_argument("--task", required=True, choices=sorted(GOAL_SPACES))
-    parser.add_argument("--budget", default="quick", help="budget whose shared offline logs to use (made if absent)")
-    parser.add_argument("--episodes", type=int, default=None, help="dataset episodes (default: the budget's)")
-    parser.add_argument("--data-dir", default=None)
-    args = parser.parse_args(argv)
-
-    from pathlib import Path
-
-    import tasks  # noqa: F401  registers the tasks
-    from harness.budget import get_budget
-    from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs
-    from harness.registry import get_task
-
-    task = get_task(args.task)
-    budget = get_budget(args.budget)
-    spec = LogsSpec.from_budget(task, budget, episodes=args.episodes)
-    dataset = load_or_make_logs(task, spec, Path(args.data_dir) if args.data_dir else default_data_dir())
-    env = task.make_env(spec.horizon)
-    row = measure_agreement(args.task, dataset.trajectories, env)
-    env.close()
-    print(f"dataset {dataset.path}")
-    for key, value in row.items():
-        print(f"{key:27s} {value:.4f}" if isinstance(value, float) else f"{key:27s} {value}")
-
-
-if __name__ == "__main__":
-    main()
