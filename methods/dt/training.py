@@ -81,119 +81,143 @@ class DTFamilyMethod(Method):
         cls.sampler_cls.check_config(config)
 
     def train(self, ctx: TrainContext) -> None:
+        """Offline pretraining, the evaluation at env step 0, then online episodes until the budget is spent."""
+        self.check_config(ctx.config)
+        run = DTTraining(ctx, self.sampler_cls, self.pretraining_sampler_cls)
+        run.restore()
+        run.pretrain_offline()
+        evaluate(ctx, run.eval_policy)
+        ctx.save_checkpoint(run.state())
+        env = ctx.make_env()
+        while ctx.online_steps_left > 0:
+            run.online_episode(env)
+
+
+class DTTraining:
+    """One DT-family run: learner, replay buffer, samplers, policies and update counters, and the
+    steps of its loop (one update, offline pretraining, one online episode)."""
+
+    def __init__(self, ctx: TrainContext, sampler_cls: type, pretraining_sampler_cls: type) -> None:
         cfg = ctx.config
-        self.check_config(cfg)
-        info, budget = ctx.task_info, ctx.budget
+        info = ctx.task_info
         if not ctx.dataset.trajectories:
             raise UserError("the offline logs hold no trajectories: the DT learner needs some to pretrain on")
+        self.ctx, self.cfg = ctx, cfg
         normalizer = ObsNormalizer.from_dataset(ctx.dataset, image_size(info.image_shape))
-        learner = DTLearner(shape_from_config(cfg, info.obs_dim, info.act_dim, info.horizon, info.image_shape), cfg, normalizer, ctx.device)
-        buffer = initial_buffer(ctx.dataset, int(cfg["buffer_capacity"]), int(cfg["H"]))
+        self.learner = DTLearner(shape_from_config(cfg, info.obs_dim, info.act_dim, info.horizon, info.image_shape), cfg, normalizer, ctx.device)
+        self.buffer = initial_buffer(ctx.dataset, int(cfg["buffer_capacity"]), int(cfg["H"]))
         n_stages = len(info.stage_names)
-        sampler = self.sampler_cls(cfg, ctx.spec.seed, n_stages, ctx.log_selection)
-        pretrain_sampler = sampler if cfg["select_during_pretraining"] else self.pretraining_sampler_cls(cfg, ctx.spec.seed, n_stages, stream="pretraining")
+        self.sampler = sampler_cls(cfg, ctx.spec.seed, n_stages, ctx.log_selection)
+        self.pretrain_sampler = self.sampler if cfg["select_during_pretraining"] else pretraining_sampler_cls(cfg, ctx.spec.seed, n_stages, stream="pretraining")
         best = max(t.episode_return for t in ctx.dataset.trajectories)
-        eval_policy = DTPolicy(learner, target_return(best, float(cfg["eval_target_mult"])), info.horizon, stochastic=False)
-        rollout_policy = DTPolicy(learner, target_return(best, float(cfg["rollout_target_mult"])), info.horizon, stochastic=True)
-        batch_size = int(cfg["batch_size"])
-        sampler.set_schedule(round(budget.online_steps * float(cfg["updates_per_env_step"])))
-        counters = {"online_updates": 0, "sampler_updates": 0}
+        self.eval_policy = DTPolicy(self.learner, target_return(best, float(cfg["eval_target_mult"])), info.horizon, stochastic=False)
+        self.rollout_policy = DTPolicy(self.learner, target_return(best, float(cfg["rollout_target_mult"])), info.horizon, stochastic=True)
+        self.batch_size = int(cfg["batch_size"])
+        self.sampler.set_schedule(round(ctx.budget.online_steps * float(cfg["updates_per_env_step"])))
+        self.counters = {"online_updates": 0, "sampler_updates": 0}
 
-        saved = ctx.load_checkpoint()
-        if saved is not None:
-            learner.load_state_dict(saved["learner"])
-            buffer = ReplayBuffer.from_state_dict(saved["buffer"], ctx.dataset)
-            sampler.load_state_dict(saved["sampler"])
-            if pretrain_sampler is not sampler:
-                pretrain_sampler.load_state_dict(saved["pretrain_sampler"])
-            counters = dict(saved["counters"])
+    def restore(self) -> None:
+        """Continue from the run's last checkpoint, if it has one."""
+        saved = self.ctx.load_checkpoint()
+        if saved is None:
+            return
+        self.learner.load_state_dict(saved["learner"])
+        self.buffer = ReplayBuffer.from_state_dict(saved["buffer"], self.ctx.dataset)
+        self.sampler.load_state_dict(saved["sampler"])
+        if self.pretrain_sampler is not self.sampler:
+            self.pretrain_sampler.load_state_dict(saved["pretrain_sampler"])
+        self.counters = dict(saved["counters"])
 
-        def state() -> dict[str, Any]:
-            return {
-                "learner": learner.state_dict(),
-                "buffer": buffer.state_dict(),
-                "sampler": sampler.state_dict(),
-                "pretrain_sampler": pretrain_sampler.state_dict(),
-                "counters": dict(counters),
-            }
+    def state(self) -> dict[str, Any]:
+        return {
+            "learner": self.learner.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "sampler": self.sampler.state_dict(),
+            "pretrain_sampler": self.pretrain_sampler.state_dict(),
+            "counters": dict(self.counters),
+        }
 
-        def train_step(chosen: Any) -> UpdateStats:
-            # the refresh schedule of the sampler counts the updates it has served
-            batch = chosen.sample(buffer, learner, batch_size, counters["sampler_updates"] if chosen is sampler else learner.updates)
-            windows = buffer.windows(batch.ids)
-            stats = learner.update(learner.inputs(windows), batch.weights)
-            chosen.after_update(buffer, learner, batch, windows, stats)
-            if chosen is sampler:
-                counters["sampler_updates"] += 1
-            return stats
+    def train_step(self, chosen: Any) -> UpdateStats:
+        """One gradient step on a batch drawn by the sampler `chosen`."""
+        # the refresh schedule of the sampler counts the updates it has served
+        batch = chosen.sample(self.buffer, self.learner, self.batch_size, self.counters["sampler_updates"] if chosen is self.sampler else self.learner.updates)
+        windows = self.buffer.windows(batch.ids)
+        stats = self.learner.update(self.learner.inputs(windows), batch.weights)
+        chosen.after_update(self.buffer, self.learner, batch, windows, stats)
+        if chosen is self.sampler:
+            self.counters["sampler_updates"] += 1
+        return stats
 
-        def train_row(phase: str, stats: list[UpdateStats], **episode: Any) -> dict[str, Any]:
-            def mean(key: str) -> float:
-                return float(np.mean([getattr(s, key) for s in stats])) if stats else float("nan")
+    def train_row(self, phase: str, stats: list[UpdateStats], **episode: Any) -> dict[str, Any]:
+        def mean(key: str) -> float:
+            return float(np.mean([getattr(s, key) for s in stats])) if stats else float("nan")
 
-            row = {
-                "phase": phase,
-                "step": ctx.offline_step,
-                "online_updates": counters["online_updates"],
-                "updates": learner.updates,
-                "loss": mean("loss"),
-                "nll": mean("nll"),
-                "nll_per_step": mean("nll_per_step"),
-                "entropy": mean("entropy"),
-                "temperature": learner.temperature,
-                "lr": float(learner.optimizer.param_groups[0]["lr"]),
-                "episode_return": float("nan"),
-                "episode_success": float("nan"),
-                "episode_length": float("nan"),
-                "buffer_trajectories": buffer.n_trajectories,
-                "buffer_windows": buffer.n_windows,
-            }
-            row.update(episode)
-            return {k: row[k] for k in TRAIN_COLUMNS}
+        row = {
+            "phase": phase,
+            "step": self.ctx.offline_step,
+            "online_updates": self.counters["online_updates"],
+            "updates": self.learner.updates,
+            "loss": mean("loss"),
+            "nll": mean("nll"),
+            "nll_per_step": mean("nll_per_step"),
+            "entropy": mean("entropy"),
+            "temperature": self.learner.temperature,
+            "lr": float(self.learner.optimizer.param_groups[0]["lr"]),
+            "episode_return": float("nan"),
+            "episode_success": float("nan"),
+            "episode_length": float("nan"),
+            "buffer_trajectories": self.buffer.n_trajectories,
+            "buffer_windows": self.buffer.n_windows,
+        }
+        row.update(episode)
+        return {k: row[k] for k in TRAIN_COLUMNS}
 
-        # offline pretraining on the shared logs
-        log_every = max(int(cfg["log_every"]), 1)
+    def pretrain_offline(self) -> None:
+        """The budget's offline updates on the shared logs (those a resumed run has not done yet)."""
+        ctx, offline_steps = self.ctx, self.ctx.budget.offline_steps
+        log_every = max(int(self.cfg["log_every"]), 1)
         recent: list[UpdateStats] = []
-        while ctx.offline_step < budget.offline_steps:
-            recent.append(train_step(pretrain_sampler))
+        while ctx.offline_step < offline_steps:
+            recent.append(self.train_step(self.pretrain_sampler))
             ctx.report_offline(ctx.offline_step + 1)
-            if ctx.offline_step % log_every == 0 or ctx.offline_step == budget.offline_steps:
-                ctx.log_train(**train_row("offline", recent))
+            if ctx.offline_step % log_every == 0 or ctx.offline_step == offline_steps:
+                ctx.log_train(**self.train_row("offline", recent))
                 recent = []
                 if ctx.checkpoint_due():
-                    ctx.save_checkpoint(state())
-        evaluate(ctx, eval_policy)
-        ctx.save_checkpoint(state())
+                    ctx.save_checkpoint(self.state())
 
-        # online finetuning
-        env = ctx.make_env()
-        updates_per_step = float(cfg["updates_per_env_step"])
-        while ctx.online_steps_left > 0:
-            obs, _ = env.reset()
-            rollout_policy.reset()
-            record: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards", "stages", "successes")}
-            done = False
-            while not done and ctx.online_steps_left > 0:
-                action = rollout_policy.act(obs)
-                next_obs, reward, terminated, truncated, step_info = env.step(action)
-                rollout_policy.observe(reward)
-                for key, value in (("observations", obs), ("actions", action), ("rewards", reward), ("stages", step_info["stage"]), ("successes", step_info["success"])):
-                    record[key].append(value)
-                obs, done = next_obs, terminated or truncated
-            traj = Trajectory(
-                observations=np.asarray(record["observations"], dtype=np.float32),
-                actions=np.asarray(record["actions"], dtype=np.float32),
-                rewards=np.asarray(record["rewards"], dtype=np.float32),
-                stages=np.asarray(record["stages"], dtype=np.int64),
-                successes=np.asarray(record["successes"], dtype=bool),
-                quality="online",
-            )
-            sampler.on_buffer_change(buffer, buffer.add(traj))
-            stats = []
-            for _ in range(round(len(traj) * updates_per_step)):
-                stats.append(train_step(sampler))
-                counters["online_updates"] += 1
-            ctx.log_train(**train_row("online", stats, episode_return=traj.episode_return, episode_success=float(traj.success_once), episode_length=len(traj)))
-            evaluate(ctx, eval_policy)
-            if ctx.checkpoint_due() or ctx.online_steps_left == 0:
-                ctx.save_checkpoint(state())
+    def rollout(self, env: Any) -> Trajectory:
+        """One stochastic episode of the rollout policy, cut short when the env-step budget runs out."""
+        obs, _ = env.reset()
+        self.rollout_policy.reset()
+        record: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards", "stages", "successes")}
+        done = False
+        while not done and self.ctx.online_steps_left > 0:
+            action = self.rollout_policy.act(obs)
+            next_obs, reward, terminated, truncated, step_info = env.step(action)
+            self.rollout_policy.observe(reward)
+            for key, value in (("observations", obs), ("actions", action), ("rewards", reward), ("stages", step_info["stage"]), ("successes", step_info["success"])):
+                record[key].append(value)
+            obs, done = next_obs, terminated or truncated
+        return Trajectory(
+            observations=np.asarray(record["observations"], dtype=np.float32),
+            actions=np.asarray(record["actions"], dtype=np.float32),
+            rewards=np.asarray(record["rewards"], dtype=np.float32),
+            stages=np.asarray(record["stages"], dtype=np.int64),
+            successes=np.asarray(record["successes"], dtype=bool),
+            quality="online",
+        )
+
+    def online_episode(self, env: Any) -> None:
+        """Roll out, append to D, run the episode's share of updates, log, evaluate if due, checkpoint."""
+        ctx = self.ctx
+        traj = self.rollout(env)
+        self.sampler.on_buffer_change(self.buffer, self.buffer.add(traj))
+        stats = []
+        for _ in range(round(len(traj) * float(self.cfg["updates_per_env_step"]))):
+            stats.append(self.train_step(self.sampler))
+            self.counters["online_updates"] += 1
+        ctx.log_train(**self.train_row("online", stats, episode_return=traj.episode_return, episode_success=float(traj.success_once), episode_length=len(traj)))
+        evaluate(ctx, self.eval_policy)
+        if ctx.checkpoint_due() or ctx.online_steps_left == 0:
+            ctx.save_checkpoint(self.state())
