@@ -1,0 +1,205 @@
+"""`launch_jobs`: every spec of a grid becomes a job file (or is skipped: done, or running elsewhere),
+the pending jobs run on one launcher, and each ends as one JobOutcome."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from rich.console import Console
+
+from harness.errors import UserError, unknown_choice
+from harness.launch.job_file import JobFile, default_imports, run_job
+from harness.launch.outcomes import (
+    INTERRUPTED,
+    SKIPPED,
+    JobOutcome,
+    LaunchInterrupted,
+    job_progress,
+    outcome_from_folder,
+    outcomes_table,
+    resumable_table,
+)
+from harness.launch.slurm import SlurmOptions
+from harness.spec import RunSpec
+from harness.store import DONE, RUNNING, RunStore
+
+LAUNCHERS = ("local", "slurm", "ray")
+
+
+def default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return max(1, os.cpu_count() or 1)
+
+
+def check_launcher(launcher: str, workers: int | None) -> None:
+    if launcher not in LAUNCHERS:
+        raise unknown_choice("launcher", launcher, LAUNCHERS)
+    if workers is not None and workers < 1:
+        raise UserError(f"--workers {workers}: must be >= 1")
+
+
+@contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """While launching, SIGTERM to the parent stops it like Ctrl-C (workers stop cleanly)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt("SIGTERM")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def launch_jobs(
+    specs: list[RunSpec],
+    launcher: str = "local",
+    workers: int | None = None,
+    results: Path | str = "results",
+    data_dir: Path | str | None = None,
+    device: str = "auto",
+    *,
+    command: str = "",
+    dataset_path: Path | str | None = None,
+    imports: list[str] | None = None,
+    slurm: SlurmOptions | None = None,
+    ray_address: str | None = None,
+    ray_cpus_per_job: float = 1.0,
+    console: Console | None = None,
+    show_progress: bool = True,
+) -> list[JobOutcome]:
+    """Run every spec as one run folder; return one outcome per spec, in order.
+
+    Raises LaunchInterrupted (a KeyboardInterrupt carrying the outcomes so far) on Ctrl-C,
+    after printing which runs are resumable when `console` is given.
+
+    `imports`: modules every worker imports first (plugins registering methods/tasks; default
+    $HARNESS_IMPORTS). A script calling this with the local launcher needs the usual
+    `if __name__ == "__main__":` guard: pool workers start by re-importing the main module.
+    """
+    check_launcher(launcher, workers)
+    if launcher == "local":
+        from harness.runner import resolve_device
+
+        resolve_device(device)  # one-line error for --device cuda without CUDA, before anything runs
+    elif device not in ("auto", "cpu", "cuda"):
+        raise UserError(f"unknown device {device!r} (valid: auto, cpu, cuda)")
+    results = Path(results).resolve()
+    imports = default_imports() if imports is None else list(imports)
+    job_env = {"HARNESS_QUIET": "1", "HARNESS_TORCH_THREADS": str(_torch_threads(launcher, slurm, ray_cpus_per_job))}
+    outcomes, pending = _job_files(specs, launcher, results, data_dir, device, command, dataset_path, imports, job_env)
+    try:
+        with sigterm_as_interrupt():
+            for outcome in _run_pending(pending, len(specs), launcher, workers, results, imports, slurm, ray_address, ray_cpus_per_job, show_progress):
+                outcomes[outcome.run_id] = outcome
+    except LaunchInterrupted as stop:
+        for outcome in stop.outcomes:
+            outcomes[outcome.run_id] = outcome
+        ordered = [outcomes[s.run_id] for s in specs if s.run_id in outcomes]
+        if console is not None:
+            console.print(outcomes_table(ordered))
+            console.print(resumable_table(ordered))
+            if stop.message != "interrupted":
+                console.print(stop.message)
+        raise LaunchInterrupted(ordered, stop.message) from None
+    return [outcomes[s.run_id] for s in specs]
+
+
+def _torch_threads(launcher: str, slurm: SlurmOptions | None, ray_cpus_per_job: float) -> int:
+    """Torch threads per job: Slurm's cpus per task, Ray's cpus per job, else 1."""
+    if launcher == "slurm":
+        return (slurm or SlurmOptions()).cpus_per_task
+    if launcher == "ray":
+        return max(1, int(ray_cpus_per_job))
+    return 1
+
+
+def _job_files(
+    specs: list[RunSpec],
+    launcher: str,
+    results: Path,
+    data_dir: Path | str | None,
+    device: str,
+    command: str,
+    dataset_path: Path | str | None,
+    imports: list[str],
+    env: dict[str, str],
+) -> tuple[dict[str, JobOutcome], list[tuple[Path, JobFile]]]:
+    """Outcomes of the specs that are done or running elsewhere (skipped), and a written job file for each other spec."""
+    store = RunStore(results)
+    outcomes: dict[str, JobOutcome] = {}
+    pending: list[tuple[Path, JobFile]] = []
+    for spec in specs:
+        folder = store.folder(spec)
+        state = folder.state()
+        if state == DONE:
+            summary = folder.read_json(folder.summary_file) or {}
+            outcomes[spec.run_id] = JobOutcome(spec.run_id, SKIPPED, "already done", str(folder.path), summary.get("final_success_once"), summary.get("wall_s"), launcher=launcher)
+            continue
+        if state == RUNNING:
+            pid = folder.status().get("pid")
+            outcomes[spec.run_id] = JobOutcome(spec.run_id, SKIPPED, f"being run by another process right now (pid {pid})", str(folder.path), launcher=launcher)
+            continue
+        job = JobFile(
+            spec=spec,
+            results=str(results),
+            data_dir=str(Path(data_dir).resolve()) if data_dir else None,
+            device=device,
+            command=command,
+            dataset_path=str(Path(dataset_path).resolve()) if dataset_path else None,
+            imports=imports,
+            env=env,
+        )
+        pending.append((job.write(), job))
+    return outcomes, pending
+
+
+def _run_pending(
+    pending: list[tuple[Path, JobFile]],
+    n_specs: int,
+    launcher: str,
+    workers: int | None,
+    results: Path,
+    imports: list[str],
+    slurm: SlurmOptions | None,
+    ray_address: str | None,
+    ray_cpus_per_job: float,
+    show_progress: bool,
+) -> list[JobOutcome]:
+    """Run the pending jobs on `launcher`; one job on the local launcher runs in this process."""
+    if not pending:
+        return []
+    if launcher == "local" and len(pending) == 1:
+        # one job: run it here, with its own progress bars (no pool, no worker start-up)
+        _, job = pending[0]
+        try:
+            outcome = run_job(job, launcher="local", show_progress=show_progress, apply_env=False)
+        except KeyboardInterrupt:
+            raise LaunchInterrupted([outcome_from_folder(job.spec, results, "local", "interrupted")]) from None
+        if outcome.state == INTERRUPTED:
+            raise LaunchInterrupted([outcome])
+        return [outcome]
+    label = f"{len(pending)} job(s) on {launcher}" + (f" ({n_specs - len(pending)} already done/running)" if len(pending) < n_specs else "")
+    with job_progress(len(pending), label, visible=show_progress) as progress:
+        if launcher == "local":
+            from harness.launch.local_pool import run_local_pool
+
+            return run_local_pool(pending, workers or default_workers(), progress, imports)
+        if launcher == "slurm":
+            from harness.launch.slurm import run_slurm
+
+            return run_slurm(pending, slurm or SlurmOptions(), workers, progress, results)
+        from harness.launch.ray_launcher import run_ray
+
+        return run_ray(pending, ray_address, workers, ray_cpus_per_job, progress)
