@@ -27,21 +27,11 @@ def _one_torch_thread(monkeypatch):
     monkeypatch.setenv("HARNESS_TORCH_THREADS", "1")
 
 
-def _toy_goal_view(self, env):
-    """A goal view for the toy task (goal = the point's target, a 0.1 box around it: a proxy of its
-    0.1 radius), so HER's resume is tested in-process in seconds."""
-    from tasks.robosuite_goals import GoalSpace, GoalView
-
-    tol = np.full(2, 0.1, np.float32)
-    space = GoalSpace("toy_reach", lambda o: np.asarray(o, np.float32)[..., 2:4].copy(), lambda o: np.asarray(o, np.float32)[..., 0:2].copy(), -tol, tol, False, ("x", "y"))
-    return GoalView(env, space)
-
-
 @pytest.fixture
 def toy_goals(monkeypatch):
-    from tests.toy_task import ToyReachTask
+    from tests.toy_task import ToyReachTask, toy_goal_view
 
-    monkeypatch.setattr(ToyReachTask, "goal_view", _toy_goal_view)
+    monkeypatch.setattr(ToyReachTask, "goal_view", toy_goal_view)
 
 
 def _run(method, results, data_dir, **kw):
