@@ -35,8 +35,18 @@ def register_method(name: str) -> Callable[[T], T]:
 
 
 def register_task(name: str) -> Callable[[T], T]:
-    """Register a task: a harness.task_api.Task subclass."""
-    return _register(_TASKS, "task", name)
+    """Register a task: a harness.task_api.Task subclass. The decorator sets the class's `name`,
+    so the name is written once (a class that sets another name itself is an error)."""
+
+    def decorator(obj: T) -> T:
+        if isinstance(obj, type):
+            own = obj.__dict__.get("name")
+            if own is not None and own != name:
+                raise ValueError(f"task class {obj.__name__} names itself {own!r} but is registered as {name!r}")
+            obj.name = name  # type: ignore[attr-defined]
+        return _register(_TASKS, "task", name)(obj)
+
+    return decorator
 
 
 def register_benchmark(name: str) -> Callable[[T], T]:

@@ -11,6 +11,7 @@ that happens in `check_available()` / `make_env()`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -71,24 +72,23 @@ class ManiSkillTask(Task):
         }
 
 
-def _register_both(cls: type[ManiSkillTask]) -> type[ManiSkillTask]:
-    """Register `cls` under its name (state) and a `<name>_rgbd` variant (`--obs-mode rgbd`)."""
-    cls.obs_variants = {"state": cls.name, "rgbd": f"{cls.name}_rgbd"}
-    register_task(cls.name)(cls)
-    rgbd = type(
-        f"{cls.__name__}RGBD",
-        (cls,),
-        {"name": f"{cls.name}_rgbd", "obs_mode": "rgbd", "image_shape": RGBD_IMAGE_SHAPE, "__doc__": f"{cls.__doc__} (RGB-D observations)"},
-    )
-    register_task(rgbd.name)(rgbd)
-    return cls
+def _register_both(name: str) -> Callable[[type[ManiSkillTask]], type[ManiSkillTask]]:
+    """Register the class under `name` (state) and a `<name>_rgbd` variant (`--obs-mode rgbd`)."""
+
+    def decorator(cls: type[ManiSkillTask]) -> type[ManiSkillTask]:
+        cls.obs_variants = {"state": name, "rgbd": f"{name}_rgbd"}
+        register_task(name)(cls)
+        rgbd = type(f"{cls.__name__}RGBD", (cls,), {"obs_mode": "rgbd", "image_shape": RGBD_IMAGE_SHAPE, "__doc__": f"{cls.__doc__} (RGB-D observations)"})
+        register_task(f"{name}_rgbd")(rgbd)
+        return cls
+
+    return decorator
 
 
-@_register_both
+@_register_both("pick_cube")
 class PickCubeTask(ManiSkillTask):
     """PickCube-v1: grasp a 4 cm cube and bring it to a goal point in the air, robot static."""
 
-    name = "pick_cube"
     paper_name = "PickCube"
     env_id = "PickCube-v1"
     stage_names = stages.PICK_STAGES
@@ -101,11 +101,10 @@ class PickCubeTask(ManiSkillTask):
         return PickExpert(object_attr="cube")
 
 
-@_register_both
+@_register_both("pick_ycb")
 class PickYCBTask(ManiSkillTask):
     """PickSingleYCB-v1: grasp a YCB object and bring it to a goal point (needs the `ycb` assets)."""
 
-    name = "pick_ycb"
     paper_name = "PickYCB"
     env_id = "PickSingleYCB-v1"
     stage_names = stages.PICK_STAGES
@@ -118,11 +117,10 @@ class PickYCBTask(ManiSkillTask):
         return PickExpert(object_attr="obj", grasp_depth=0.0)
 
 
-@_register_both
+@_register_both("stack_cube")
 class StackCubeTask(ManiSkillTask):
     """StackCube-v1: stack the red cube on the green one and let go (Panda without wrist camera)."""
 
-    name = "stack_cube"
     paper_name = "StackCube"
     env_id = "StackCube-v1"
     make_kwargs = {"robot_uids": "panda"}
@@ -136,11 +134,10 @@ class StackCubeTask(ManiSkillTask):
         return StackExpert()
 
 
-@_register_both
+@_register_both("turn_faucet")
 class TurnFaucetTask(ManiSkillTask):
     """TurnFaucet-v1: turn a PartNet-Mobility faucet handle (needs the `partnet_mobility_faucet` assets)."""
 
-    name = "turn_faucet"
     paper_name = "TurnFaucet"
     env_id = "TurnFaucet-v1"
     stage_names = stages.FAUCET_STAGES
@@ -154,11 +151,10 @@ class TurnFaucetTask(ManiSkillTask):
         )
 
 
-@_register_both
+@_register_both("peg_insertion")
 class PegInsertionTask(ManiSkillTask):
     """PegInsertionSide-v1: grasp a peg and insert it sideways into a hole with 3 mm clearance."""
 
-    name = "peg_insertion"
     paper_name = "PegInsertionSide"
     env_id = "PegInsertionSide-v1"
     stage_names = stages.PEG_STAGES
@@ -171,14 +167,13 @@ class PegInsertionTask(ManiSkillTask):
         return PegInsertionExpert()
 
 
-@_register_both
+@_register_both("rotate_valve")
 class RotateValveTask(ManiSkillTask):
     """RotateValveLevel0-v1: turn the 3-spoke valve by pi/2 with the three-finger D'Claw hand (joint-delta control).
 
     Level 0 (success at pi/2) stands in for the paper's "initiating rotation" phase: one or two
     synchronised push strokes of the three fingertips (tasks/experts/maniskill_valve.py)."""
 
-    name = "rotate_valve"
     paper_name = "RotateValve"
     env_id = "RotateValveLevel0-v1"
     control_mode = "pd_joint_delta_pos"

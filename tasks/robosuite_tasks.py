@@ -69,7 +69,6 @@ class RobosuiteTask(Task):
 class LiftTask(RobosuiteTask):
     """Lift the cube 4 cm off the table."""
 
-    name = "lift"
     paper_name = "Lift"
     env_name = "Lift"
     stage_names = stages.LIFT_STAGES
@@ -86,7 +85,6 @@ class LiftTask(RobosuiteTask):
 class BlockStackTask(RobosuiteTask):
     """Stack the red cube A on the green cube B."""
 
-    name = "block_stack"
     paper_name = "BlockStack"
     env_name = "Stack"
     stage_names = stages.BLOCK_STACK_STAGES
@@ -103,7 +101,6 @@ class BlockStackTask(RobosuiteTask):
 class NutAssemblyTask(RobosuiteTask):
     """Fit the square nut onto the square peg (robomimic's "square")."""
 
-    name = "nut_assembly"
     paper_name = "NutAsm"
     env_name = "NutAssemblySquare"
     stage_names = stages.NUT_ASSEMBLY_STAGES
@@ -120,7 +117,6 @@ class NutAssemblyTask(RobosuiteTask):
 class DoorOpenTask(RobosuiteTask):
     """Turn the lever handle and swing the latched door open past 0.3 rad."""
 
-    name = "door_open"
     paper_name = "DoorOpen"
     env_name = "Door"
     stage_names = stages.DOOR_OPEN_STAGES
@@ -137,7 +133,6 @@ class DoorOpenTask(RobosuiteTask):
 class PickPlaceTask(RobosuiteTask):
     """Move the can from the left bin into its quadrant of the right bin (robomimic's "can")."""
 
-    name = "pick_place"
     paper_name = "PickPlace"
     env_name = "PickPlaceCan"
     stage_names = stages.PICK_PLACE_STAGES

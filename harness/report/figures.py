@@ -21,7 +21,7 @@ from harness.report.layout import method_colour, method_label
 from harness.report.statistics import Estimate
 
 PNG_DPI = 150
-PARAM_LABELS = {"k_over_n": "k/N (selected subset / candidate pool)", "eta": "η (share of a batch from the selected subset)", "H": "H (window length, steps)", "K": "K (refresh period, env steps)"}
+PARAM_LABELS = {"k_over_n": "k/N (selected subset / candidate pool)", "eta": "η (share of a batch from the selected subset)", "H": "H (window length, steps)", "K": "K (refresh period, updates)"}
 _RC = {
     "font.size": 10,
     "axes.titlesize": 11,
