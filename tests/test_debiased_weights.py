@@ -1,4 +1,4 @@
-"""Debiased mixed replay (methods/samplers/debiased_weights.py)."""
+"""Debiased mixed replay (methods/selection/debiased_weights.py)."""
 
 from __future__ import annotations
 

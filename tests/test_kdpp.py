@@ -1,4 +1,4 @@
-"""Greedy MAP k-DPP (methods/samplers/kdpp_greedy.py) against direct linear algebra."""
+"""Greedy MAP k-DPP (methods/selection/kdpp_greedy.py) against direct linear algebra."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Quality components of E²DT (methods/samplers/quality.py): ranges, monotonicity, formulas."""
+"""Quality components of E²DT (methods/selection/quality.py): ranges, monotonicity, formulas."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Diagnostics of a selected set (methods/samplers/selection_diagnostics.py)."""
+"""Diagnostics of a selected set (methods/selection/selection_diagnostics.py)."""
 
 from __future__ import annotations
 

@@ -8,7 +8,7 @@ weights ω_i ∝ 1/p_i of `debiased_weights` (stratified η_eff = ⌊ηB⌋/B, s
 
 The ablations subclass this and override exactly one step: `select` (quality-only: top-k by q,
 no DPP) or `selection_quality` (diversity-only: q ≡ 1 in the kernel). Every refresh writes one
-selection.csv row (columns: methods/dt/selection_record.py).
+selection.csv row (columns: methods/dt/sampling/selection_record.py).
 """
 
 from __future__ import annotations
