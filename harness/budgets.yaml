@@ -12,7 +12,8 @@
 #   horizon           null: the task's own horizon; an int: that horizon for every task;
 #                     a mapping task -> int
 #
-# smoke: for tests, seconds a run. quick: minutes on a 2-core laptop. paper: the full protocol
+# smoke: for tests, seconds a run. quick: minutes on a 2-core laptop. medium: ~10 min a run,
+# the committed reference benchmark. paper: the full protocol
 # (numbers the paper does not state are our choices; each is explained in README.md).
 
 smoke:
@@ -34,6 +35,20 @@ quick:
   online_steps: 3000
   eval_every: 1500
   eval_episodes: 10
+  eval_seed_base: 100000
+  horizon: null
+
+# medium: the reference benchmark's profile (reports/reference/): about 10 minutes a run on one
+# idle core of this project's 2-core machine, sized so that DT neither fails nor saturates on
+# nut_assembly (methods/README.md, "The medium budget").
+medium:
+  dataset_episodes: 100
+  dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}
+  dataset_seed: 0
+  offline_steps: 8000
+  online_steps: 6000
+  eval_every: 3000
+  eval_episodes: 20
   eval_seed_base: 100000
   horizon: null
 

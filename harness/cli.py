@@ -81,10 +81,12 @@ def data_command(
     spec = LogsSpec.from_budget(task_obj, get_budget(budget), episodes, seed)
     dataset = load_or_make_logs(task_obj, spec, data_dir or default_data_dir(), force=force)
     table = Table(title=f"offline logs: {dataset.path}")
-    for col in ("quality", "episodes", "success rate", "mean return", "mean length"):
+    stage_names = task_obj.stage_names or tuple(str(i) for i in range(len(dataset.make_up()[0]["max_stage_hist"])))
+    for col in ("quality", "episodes", "success rate", "mean return", "mean length", f"episodes by furthest stage ({' / '.join(stage_names)})"):
         table.add_column(col, justify="right")
-    for row in dataset.make_up():
-        table.add_row(row["quality"], str(row["episodes"]), f"{row['success_rate']:.2f}", f"{row['mean_return']:.2f}", f"{row['mean_length']:.0f}")
+    for row in dataset.make_up(len(task_obj.stage_names)):
+        hist = " / ".join(str(c) for c in row["max_stage_hist"])
+        table.add_row(row["quality"], str(row["episodes"]), f"{row['success_rate']:.2f}", f"{row['mean_return']:.2f}", f"{row['mean_length']:.0f}", hist)
     console.print(table)
     console.print(f"{len(dataset.trajectories)} episodes, {dataset.transitions} transitions, sha256 {dataset.sha256[:16]}…")
 
@@ -96,7 +98,7 @@ def run_command(
     obs_mode: Annotated[str | None, typer.Option(help="observation mode of every task: state or rgbd (ManiSkill tasks; default: each task's)")] = None,
     seed: Annotated[int | None, typer.Option(help="one seed")] = None,
     seeds: Annotated[str | None, typer.Option(help="seeds: 0-4, or 0,2,5")] = None,
-    budget: Annotated[str, typer.Option(help="budget profile: smoke, quick, paper")] = "quick",
+    budget: Annotated[str, typer.Option(help="budget profile: smoke, quick, medium, paper")] = "quick",
     set_: Annotated[list[str] | None, typer.Option("--set", help="hyperparameter override key=value (repeatable)")] = None,
     results: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
     data_dir: Annotated[Path | None, typer.Option(help="dataset cache folder")] = None,

@@ -42,9 +42,12 @@ class OfflineDataset:
     def transitions(self) -> int:
         return sum(len(t) for t in self.trajectories)
 
-    def make_up(self) -> list[dict]:
-        """Per quality level: episodes, success rate (success at any step), mean return/length."""
+    def make_up(self, n_stages: int = 0) -> list[dict]:
+        """Per quality level: episodes, success rate (success at any step), mean return/length, and
+        the histogram of the furthest stage each episode reached (`max_stage_hist`, episodes per
+        stage 0..n-1, n = max(n_stages, highest stage seen + 1))."""
         rows = []
+        n = max([int(n_stages)] + [int(t.stages.max()) + 1 for t in self.trajectories if len(t.stages)])
         for level in sorted({t.quality for t in self.trajectories}):
             group = [t for t in self.trajectories if t.quality == level]
             rows.append(
@@ -54,6 +57,7 @@ class OfflineDataset:
                     "success_rate": float(np.mean([t.success_once for t in group])),
                     "mean_return": float(np.mean([t.episode_return for t in group])),
                     "mean_length": float(np.mean([len(t) for t in group])),
+                    "max_stage_hist": np.bincount([int(t.stages.max()) if len(t.stages) else 0 for t in group], minlength=n).tolist(),
                 }
             )
         return rows

@@ -20,9 +20,9 @@ def _read(name: str) -> dict[str, Any]:
     if not path.is_file():
         raise UserError(f"method {name!r} has no config file methods/configs/{name}.yaml")
     raw = yaml.safe_load(path.read_text()) or {}
-    unknown = set(raw) - {"base", "defaults", "tasks", "budgets"}
+    unknown = set(raw) - {"base", "defaults", "tasks", "budgets", "renamed"}
     if unknown:
-        raise UserError(f"methods/configs/{name}.yaml: unknown section(s) {sorted(unknown)} (valid: base, defaults, tasks, budgets)")
+        raise UserError(f"methods/configs/{name}.yaml: unknown section(s) {sorted(unknown)} (valid: base, defaults, tasks, budgets, renamed)")
     return raw
 
 
@@ -40,6 +40,14 @@ def default_config(method: str) -> dict[str, Any]:
     for layer in _layers(method):
         config.update(layer.get("defaults") or {})
     return config
+
+
+def renamed_keys(method: str) -> dict[str, str]:
+    """Old setting names -> what replaced them (a config's `renamed` section, over the base chain)."""
+    renamed: dict[str, str] = {}
+    for layer in _layers(method):
+        renamed.update(layer.get("renamed") or {})
+    return renamed
 
 
 def _coerce(key: str, value: Any, default: Any) -> Any:
@@ -80,6 +88,8 @@ def parse_overrides(method: str, pairs: list[str]) -> tuple[tuple[str, Any], ...
             raise UserError(f"--set {pair!r}: expected key=value")
         key, text = pair.split("=", 1)
         key = key.strip()
+        if key not in defaults and key in renamed_keys(method):
+            raise UserError(f"--set {key}: renamed for method {method!r}, use {renamed_keys(method)[key]}")
         if key not in defaults:
             raise UserError(f"--set {key}: unknown key for method {method!r} (valid: {', '.join(sorted(defaults))})")
         try:

@@ -8,6 +8,7 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -15,7 +16,7 @@ from harness.budget import Budget
 from harness.dataset import OfflineDataset
 from harness.errors import UserError
 from harness.progress import progress_bar
-from harness.quality_levels import NOISE_SIGMA, Corruptor, allocate_levels
+from harness.quality_levels import EARLY_STOP_VERSION, NOISE_SIGMA, Corruptor, allocate_levels
 from harness.robomimic_hdf5 import read_dataset, write_dataset
 from harness.task_api import Task
 
@@ -47,8 +48,12 @@ class LogsSpec:
         )
 
     def file_name(self) -> str:
-        # the noise scale joins the hash only when it is not 1 (older robosuite caches stay valid)
-        key = self.mix if self.noise_scale == 1.0 else [self.mix, {"noise_scale": self.noise_scale}]
+        # the noise scale joins the hash only when it is not 1 (older robosuite caches stay valid);
+        # a mix with early_stop carries the version of that level (the stage-triggered near-miss
+        # replaced the horizon-fraction stop, so logs made before must not be reused)
+        key: Any = self.mix if self.noise_scale == 1.0 else [self.mix, {"noise_scale": self.noise_scale}]
+        if any(level == "early_stop" for level, _ in self.mix):
+            key = [key, {"early_stop": EARLY_STOP_VERSION}]
         mix_hash = hashlib.sha256(json.dumps(key).encode()).hexdigest()[:8]
         return f"{self.task}-ep{self.episodes}-h{self.horizon}-seed{self.seed}-mix{mix_hash}.hdf5"
 
@@ -71,15 +76,16 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
             rng = np.random.default_rng([spec.seed, i])
             obs, info = env.reset(seed=reset_seed)
             expert.reset(env, rng)
-            corruptor = Corruptor(level, rng, spec.horizon, noise_sigma=NOISE_SIGMA * spec.noise_scale)
+            corruptor = Corruptor(level, rng, spec.horizon, noise_sigma=NOISE_SIGMA * spec.noise_scale, n_stages=len(task.stage_names))
+            stage = int(info.get("stage", 0))
             record: dict[str, list] = {k: [] for k in ("obs", "next_obs", "actions", "rewards", "states", "stages", "successes")}
             for t in range(spec.horizon):
                 state = env.unwrapped.get_state()
-                action = corruptor.act(expert.act(obs, env), t)
+                action = corruptor.act(expert.act(obs, env), t, stage)
                 next_obs, reward, terminated, truncated, info = env.step(action)
                 for key, value in (("obs", obs), ("next_obs", next_obs), ("actions", action), ("rewards", reward), ("states", state), ("stages", info["stage"]), ("successes", info["success"])):
                     record[key].append(value)
-                obs = next_obs
+                obs, stage = next_obs, int(info["stage"])
                 progress.advance(bar)
                 if terminated or truncated:
                     break
@@ -88,7 +94,7 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
             progress.update(bar, info=f"episode {i + 1}/{spec.episodes} ({level}), successes {successes}")
             episodes.append({k: np.asarray(v) for k, v in record.items()} | {"quality": level, "reset_seed": reset_seed})
     env.close()
-    env_args = task.env_args(spec.horizon) | {"harness_logs": {"episodes": spec.episodes, "mix": dict(spec.mix), "seed": spec.seed, "noise_sigma": NOISE_SIGMA * spec.noise_scale}}
+    env_args = task.env_args(spec.horizon) | {"harness_logs": {"episodes": spec.episodes, "mix": dict(spec.mix), "seed": spec.seed, "noise_sigma": NOISE_SIGMA * spec.noise_scale, "early_stop": EARLY_STOP_VERSION}}
     return write_dataset(path, episodes, obs_keys, env_args)
 
 

@@ -10,8 +10,15 @@ that the paper's sampler is meant to find.
 - perturbed:  expert, interrupted by random-action segments (each step starts one with
               probability 0.03; a segment lasts 5-20 steps of uniform random actions); the
               closed-loop expert then recovers from wherever it ended up.
-- early_stop: expert until a stop time drawn uniformly in [0.3, 0.8] of the horizon, then no
-              arm motion with the gripper command held (fails near a critical phase).
+- early_stop: a near-miss. A critical stage s is drawn uniformly from the task's stages strictly
+              between the first and the last (e.g. nut_assembly: grasp, transport or align);
+              the expert runs until the episode first reaches stage >= s, then the arm stops
+              (zero motion) with the gripper command held. The episode thus fails *in* a
+              critical phase, before the expert's own time to success. Tasks with fewer than
+              three stages (or an env without stage labels) fall back to a stop time drawn
+              uniformly in [0.3, 0.8] of the horizon. (Until 2026-12 the stop time was always
+              that fraction of the horizon, which came after the expert's success on most
+              tasks; logs made with it have other file names, see offline_logs.LogsSpec.)
 - random:     near-random: uniform random actions, with the expert's action on 15% of steps.
 """
 
@@ -25,6 +32,7 @@ NOISE_SIGMA = 0.3
 SEGMENT_START_P = 0.03
 SEGMENT_LENGTH = (5, 20)
 EARLY_STOP_RANGE = (0.3, 0.8)
+EARLY_STOP_VERSION = "stage-triggered"  # part of the logs file name (offline_logs.LogsSpec)
 RANDOM_EXPERT_SHARE = 0.15
 
 
@@ -36,16 +44,24 @@ class Corruptor:
     rng: np.random.Generator
     horizon: int
     noise_sigma: float = NOISE_SIGMA
+    n_stages: int = 0  # the task's number of stage labels (early_stop stops at one of them)
     segment_left: int = 0
-    stop_at: int = -1
+    stop_stage: int = -1  # early_stop: stop on reaching this stage (-1: use stop_at instead)
+    stop_at: int = -1  # early_stop: stop at this step (fallback without stages)
+    stopped: bool = False
     held: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.level == "early_stop":
-            lo, hi = EARLY_STOP_RANGE
-            self.stop_at = int(self.rng.uniform(lo, hi) * self.horizon)
+            if self.n_stages >= 3:
+                self.stop_stage = int(self.rng.integers(1, self.n_stages - 1))
+            else:
+                lo, hi = EARLY_STOP_RANGE
+                self.stop_at = int(self.rng.uniform(lo, hi) * self.horizon)
 
-    def act(self, expert_action: np.ndarray, t: int) -> np.ndarray:
+    def act(self, expert_action: np.ndarray, t: int, stage: int = 0) -> np.ndarray:
+        """The corrupted action at step t, given the expert's action and the stage label of the
+        current state (info["stage"] of the previous step; 0 right after reset)."""
         a = np.asarray(expert_action, dtype=np.float32)
         if self.level == "expert":
             out = a
@@ -60,7 +76,9 @@ class Corruptor:
             else:
                 out = a
         elif self.level == "early_stop":
-            if t < self.stop_at:
+            if not self.stopped:
+                self.stopped = int(stage) >= self.stop_stage if self.stop_stage >= 0 else t >= self.stop_at
+            if not self.stopped:
                 out = a
             else:
                 if self.held is None:

@@ -29,6 +29,7 @@ def _one_torch_thread():
 CFG = {
     "rtg_scale": 10.0, "grad_clip": 5.0, "embed_batch_size": 16, "lr": 1e-3, "weight_decay": 0.0,
     "warmup_steps": 1, "init_temperature": 0.1, "temperature_lr": 1e-4, "target_entropy_per_dim": -1.0,
+    "action_loss": "nll_learned_sigma", "beta_nll_exponent": 0.5,
 }  # fmt: skip
 
 

@@ -7,7 +7,7 @@ import torch
 
 from harness.dataset import Trajectory
 from harness.errors import UserError
-from harness.method_config import resolve_config
+from harness.method_config import parse_overrides, resolve_config
 from methods.dt.learner import DTLearner, shape_from_config
 from methods.dt.replay import ReplayBuffer
 from methods.dt.sampling import e2dt_sampler as e2dt_module
@@ -112,16 +112,32 @@ def test_refresh_every_K_updates_and_when_Y_is_evicted():
     assert len(rows) == 4 and rows[-1]["update"] == 13 and rows[-1]["N"] == 15  # the whole (small) buffer
 
 
-def test_importance_weights_off_keeps_the_mixed_batch_and_weights_it_uniformly():
+def test_is_exponent_zero_keeps_the_mixed_batch_and_weights_it_uniformly():
     batches = {}
-    for flag in (True, False):
-        cfg = _cfg(importance_weights=flag)
+    for beta in (1.0, 0.5, 0.0):
+        cfg = _cfg(is_exponent=beta)
         buffer, learner = _setup(cfg)
-        batches[flag] = _sampler(E2DTSampler, cfg, []).sample(buffer, learner, 10, 0)
-    on, off = batches[True], batches[False]
+        batches[beta] = _sampler(E2DTSampler, cfg, []).sample(buffer, learner, 10, 0)
+    on, half, off = batches[1.0], batches[0.5], batches[0.0]
     assert np.array_equal(on.ids, off.ids) and on.from_selected[:7].all()  # floor(0.7 * 10) draws from Y
     assert np.all(off.weights == 1.0) and not np.allclose(on.weights, 1.0)
     assert on.weights[on.from_selected].max() < on.weights[~on.from_selected].min()  # the debiasing down-weights Y
+    # β = 0.5: the square root of the paper's weights, self-normalised
+    np.testing.assert_allclose(half.weights, np.sqrt(on.weights) / np.sqrt(on.weights).mean())
+
+
+def test_importance_weights_key_is_renamed_with_a_pointer_to_is_exponent():
+    with pytest.raises(UserError, match="renamed.*is_exponent=0"):
+        parse_overrides("e2dt", ["importance_weights=false"])
+
+
+def test_is_exponent_anneals_linearly_over_the_planned_online_updates():
+    sampler = _sampler(E2DTSampler, _cfg(is_exponent=1.0, is_exponent_start=0.4), [])
+    sampler.set_schedule(100)
+    assert [sampler.exponent(u) for u in (0, 50, 100, 150)] == pytest.approx([0.4, 0.7, 1.0, 1.0])
+    fixed = _sampler(E2DTSampler, _cfg(is_exponent=0.3), [])
+    fixed.set_schedule(100)
+    assert fixed.exponent(0) == fixed.exponent(100) == 0.3
 
 
 def _first_refresh(cls, cfg, monkeypatch=None, calls=None):

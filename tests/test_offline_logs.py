@@ -1,3 +1,6 @@
+import hashlib
+import json
+
 import h5py
 import numpy as np
 import pytest
@@ -95,8 +98,33 @@ def test_noise_scale_is_part_of_the_logs_identity():
     assert robosuite.noise_scale == 1.0 and maniskill.noise_scale == 0.5
     unscaled = LogsSpec(**{**maniskill.__dict__, "noise_scale": 1.0})
     assert maniskill.file_name() != unscaled.file_name()
-    # scale 1 keeps the older file names (caches made before the scale existed stay valid)
-    assert unscaled.file_name().endswith("mix8a574c15.hdf5") and robosuite.file_name().endswith("mix8a574c15.hdf5")
+    # scale 1 keeps the file name of an unscaled task
+    assert unscaled.file_name() == robosuite.file_name().replace("lift-", "pick_cube-").replace("-h100-", "-h50-")
+
+
+def test_logs_made_with_the_old_early_stop_level_are_not_reused():
+    budget = get_budget("quick")
+    spec = LogsSpec.from_budget(get_task("lift"), budget)
+    # the name quick's lift logs had while early_stop stopped at a fraction of the horizon
+    assert not spec.file_name().endswith("mix8a574c15.hdf5")
+    # a mix without early_stop keeps its name (smoke caches stay valid)
+    smoke = LogsSpec.from_budget(get_task("lift"), get_budget("smoke"))
+    legacy_key = json.dumps(smoke.mix)
+    assert smoke.file_name().endswith(f"mix{hashlib.sha256(legacy_key.encode()).hexdigest()[:8]}.hdf5")
+
+
+def test_early_stop_stops_on_reaching_its_critical_stage_and_holds_the_gripper():
+    for seed in range(20):
+        c = Corruptor("early_stop", np.random.default_rng(seed), horizon=100, n_stages=5)
+        assert 1 <= c.stop_stage <= 3  # strictly between the first and the last stage
+        a = np.array([0.5, -0.5, 0.2, 0.0, 0.0, 0.0, -1.0], dtype=np.float32)
+        stages = [0] * 10 + [c.stop_stage] * 5 + [0] * 5  # the label may fall back: the stop stays
+        out = np.array([c.act(a, t, s) for t, s in enumerate(stages)])
+        assert np.all(out[:10] == a)
+        assert np.all(out[10:, :-1] == 0.0) and np.all(out[10:, -1] == -1.0)
+    # without stage labels (fewer than 3 stages): the horizon-fraction stop
+    c = Corruptor("early_stop", np.random.default_rng(0), horizon=100, n_stages=2)
+    assert c.stop_stage == -1 and 30 <= c.stop_at <= 80
 
 
 def test_wide_obs_keys_are_compressed(tmp_path):

@@ -11,6 +11,11 @@ defaults:
   dropout: 0.1                 # in embeddings, attention and MLPs (MC-dropout needs it)
   log_std_min: -5.0            # learned log σ of the Gaussian action head, squashed into this range
   log_std_max: 0.0             # σ <= 1 on actions in [-1, 1]
+  # --- action loss (methods/dt/action_loss.py; the default is measured, methods/README.md)
+  action_loss: nll_fixed_sigma # nll_learned_sigma (ODT, the paper's L_DT), nll_fixed_sigma, beta_nll, mse
+  fixed_log_std: -1.0          # log σ of nll_fixed_sigma (σ = 0.37 on actions in [-1, 1])
+  beta_nll_exponent: 0.5       # β of beta_nll (0: the NLL, 1: MSE gradients for the mean)
+  heldout_episodes: 2          # successful offline episodes withheld for train.csv's heldout_presuccess_mse (0: none)
   # --- optimisation
   batch_size: 256              # B, windows per mini-batch
   lr: 1.0e-4
@@ -42,6 +47,7 @@ defaults:
   stage_smoothing: 1.0         # add-α smoothing of the stage counts behind the rarity score
 budgets:
   smoke:
+    heldout_episodes: 0        # smoke logs hold only 2 successful episodes
     H: 5
     embed_dim: 16
     n_layers: 1
@@ -65,3 +71,14 @@ budgets:
     N: 512
     K: 300
     median_max_points: 512
+  medium:                      # quick's model; the pool and refresh period scaled to 6000 online updates
+    H: 10
+    embed_dim: 64
+    n_layers: 2
+    n_heads: 2
+    batch_size: 32
+    lr: 1.0e-3
+    warmup_steps: 200
+    N: 1000
+    K: 600
+    median_max_points: 1000

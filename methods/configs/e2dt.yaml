@@ -20,7 +20,8 @@ defaults:
   gamma: 0.99              # discount of the window return G(w)
   stage_smoothing: 1.0     # add-α smoothing of the stage counts in the rarity score
   self_normalise: true     # importance weights divided by their batch mean
-  importance_weights: true # false: all ω = 1, the mixed batch as drawn (not the paper's; see methods/README.md)
+  is_exponent: 1.0         # β: weights ω^β; 1 = the paper's Algorithm 1, 0 = all ω = 1 (the mixed batch as drawn)
+  is_exponent_start: null  # a float: β anneals linearly from it to is_exponent over the online updates (PER)
   redundancy_threshold: 0.9
 budgets:
   smoke:
@@ -33,3 +34,10 @@ budgets:
     N: 512
     K: 300
     mc_passes: 4
+  medium:
+    H: 10
+    N: 1000
+    K: 600
+    mc_passes: 4
+renamed:
+  importance_weights: "is_exponent (importance_weights=false is is_exponent=0, true is is_exponent=1)"

@@ -24,3 +24,6 @@ budgets:
   quick:                       # 2 loaded CPU cores: ~30 ms per gradient step at this size
     net_arch: [128, 128]
     batch_size: 128
+  medium:
+    net_arch: [128, 128]
+    batch_size: 128

@@ -1,13 +1,16 @@
-"""The DT learner shared by `dt`, `e2dt`, its ablations and `relo`: the weighted NLL update,
-the ODT entropy regulariser with a learnable temperature, and the model signals the samplers use
-(latent embeddings z(w), MC-dropout action means, per-window losses).
+"""The DT learner shared by `dt`, `e2dt`, its ablations and `relo`: the weighted action-loss
+update, the ODT entropy regulariser with a learnable temperature, and the model signals the
+samplers use (latent embeddings z(w), MC-dropout action means, per-window losses).
 
 Loss of a mini-batch B with sampler weights ω (Σ_i ω_i = 1, self-normalised in the batch):
 
-    L_DT      = Σ_i ω_i Σ_{j<H, valid} -log π_θ(a_{t+j} | s_{t:t+j}, R̂_{t:t+j})      (the paper's L_DT)
+    L_DT      = Σ_i ω_i Σ_{j<H, valid} ℓ(a_{t+j}; μ_θ, σ_θ | s_{t:t+j}, R̂_{t:t+j})    (the paper's L_DT)
     L_entropy = -T · Σ_i ω_i Σ_{j valid} Ĥ_ij                                       (ODT's entropy bonus)
     L_T       = T · (mean_valid Ĥ - target_entropy), gradient to log T only          (ODT's temperature loss)
 
+ℓ is the per-step action loss of `action_loss` (methods/dt/action_loss.py): the paper's (and
+ODT's) -log π_θ with a learned σ, the NLL with a fixed σ, β-NLL, or MSE on the mean. The NLL
+columns of train.csv and the samplers' NLL signals are always the Gaussian NLL itself.
 Ĥ_ij is the (closed-form) entropy of the policy's Gaussian at that step; T = exp(log T) is
 detached in L_entropy; the target entropy is `target_entropy_per_dim · act_dim` (ODT: -act_dim).
 """
@@ -21,6 +24,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from methods.dt.action_loss import log_std_range, step_loss
 from methods.dt.model import DecisionTransformer, DTShape, gaussian_entropy, gaussian_log_prob
 from methods.dt.replay import TorchWindows, WindowBatch, to_torch
 from methods.obs_normalizer import ObsNormalizer
@@ -28,15 +32,17 @@ from methods.obs_normalizer import ObsNormalizer
 
 @dataclass
 class UpdateStats:
-    loss: float
+    loss: float  # the objective: Σ_i ω_i Σ_j ℓ_ij - T·(weighted entropy)
     nll: float  # Σ_i ω_i NLL_i (per-window sums)
     nll_per_step: float  # unweighted mean NLL over the batch's valid steps
     entropy: float  # mean entropy estimate per valid step
     temperature: float
     window_nll: np.ndarray  # [B] per-window NLL sums (pre-update, with dropout), detached
+    action_mse: float = float("nan")  # unweighted mean (a - clip(μ))² over the batch's valid steps and action dims
 
 
 def shape_from_config(cfg: dict[str, Any], obs_dim: int, act_dim: int, horizon: int, image_shape: tuple[int, int, int] | None = None) -> DTShape:
+    log_std_min, log_std_max = log_std_range(cfg)
     return DTShape(
         obs_dim=obs_dim,
         act_dim=act_dim,
@@ -46,8 +52,8 @@ def shape_from_config(cfg: dict[str, Any], obs_dim: int, act_dim: int, horizon: 
         n_layers=int(cfg["n_layers"]),
         n_heads=int(cfg["n_heads"]),
         dropout=float(cfg["dropout"]),
-        log_std_min=float(cfg["log_std_min"]),
-        log_std_max=float(cfg["log_std_max"]),
+        log_std_min=log_std_min,
+        log_std_max=log_std_max,
         image_shape=image_shape,
     )
 
@@ -60,6 +66,8 @@ class DTLearner:
         self.rtg_scale = float(cfg["rtg_scale"])
         self.grad_clip = float(cfg["grad_clip"])
         self.embed_batch_size = int(cfg["embed_batch_size"])
+        self.action_loss = str(cfg["action_loss"])
+        self.beta_nll_exponent = float(cfg["beta_nll_exponent"])
         self.model = DecisionTransformer(shape).to(device)
         self.optimizer = torch.optim.AdamW(self.model.parameters(), lr=float(cfg["lr"]), weight_decay=float(cfg["weight_decay"]))
         warmup = max(int(cfg["warmup_steps"]), 1)
@@ -90,13 +98,14 @@ class DTLearner:
         self.model.train()
         out = self.model(x.rtg, x.states, x.actions, x.timesteps)
         mask = x.mask.float()
-        nll_steps = -gaussian_log_prob(x.actions, out.mu, out.log_std) * mask
+        loss_steps = step_loss(self.action_loss, x.actions, out.mu, out.log_std, self.beta_nll_exponent) * mask
+        nll_steps = -gaussian_log_prob(x.actions, out.mu, out.log_std).detach() * mask
         ent_steps = gaussian_entropy(out.log_std) * mask
         window_nll = nll_steps.sum(1)
         nll = (w * window_nll).sum()
         entropy_weighted = (w * ent_steps.sum(1)).sum()
         temperature = self.log_temperature.detach().exp()
-        loss = nll - temperature * entropy_weighted
+        loss = (w * loss_steps.sum(1)).sum() - temperature * entropy_weighted
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if self.grad_clip > 0:
@@ -104,6 +113,7 @@ class DTLearner:
         self.optimizer.step()
         self.scheduler.step()
         valid = mask.sum().clamp(min=1.0)
+        squared_error = ((x.actions - out.mu.detach().clamp(-1.0, 1.0)) ** 2).mean(-1) * mask
         entropy_mean = ent_steps.sum().detach() / valid
         temperature_loss = self.log_temperature.exp() * (entropy_mean - self.target_entropy)
         self.temperature_optimizer.zero_grad(set_to_none=True)
@@ -117,6 +127,7 @@ class DTLearner:
             entropy=float(entropy_mean),
             temperature=self.temperature,
             window_nll=window_nll.detach().cpu().numpy(),
+            action_mse=float(squared_error.sum() / valid),
         )
 
     # signals for the samplers (chunked over the pool)
@@ -148,6 +159,23 @@ class DTLearner:
                 out[p, lo:hi, : mu.shape[1]] = (mu.clamp(-1.0, 1.0) * m).cpu().numpy()
         self.model.eval()
         return out
+
+    @torch.no_grad()
+    def action_squared_error(self, batch: WindowBatch, step_mask: np.ndarray) -> float:
+        """Teacher-forced mean (a - clip(μ))² over the steps of `step_mask` [N, H] (and action
+        dims), the model in eval mode: the held-out diagnostic of train.csv."""
+        was_training = self.model.training
+        self.model.eval()
+        total, count = 0.0, 0.0
+        for lo in range(0, len(batch), self.embed_batch_size):
+            rows = np.arange(lo, min(lo + self.embed_batch_size, len(batch)))
+            x = self.inputs(batch.subset(rows))
+            mu = self.model(x.rtg, x.states, x.actions, x.timesteps).mu.clamp(-1.0, 1.0)
+            m = torch.as_tensor(step_mask[rows], dtype=torch.float32, device=self.device)
+            total += float((((x.actions - mu) ** 2).mean(-1) * m).sum())
+            count += float(m.sum())
+        self.model.train(was_training)
+        return total / count if count else float("nan")
 
     @torch.no_grad()
     def eval_window_nll(self, batch: WindowBatch, model: DecisionTransformer | None = None) -> np.ndarray:

@@ -13,6 +13,8 @@ from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 from harness.method_api import Method, TrainContext
 from harness.method_config import require
+from methods.dt.action_loss import ACTION_LOSSES
+from methods.dt.heldout_probe import PreSuccessProbe, heldout_indices
 from methods.dt.learner import DTLearner, UpdateStats, shape_from_config
 from methods.dt.policy import DTPolicy, target_return
 from methods.dt.replay import ReplayBuffer
@@ -27,6 +29,8 @@ TRAIN_COLUMNS = (
     "loss",
     "nll",
     "nll_per_step",
+    "action_mse",
+    "heldout_presuccess_mse",
     "entropy",
     "temperature",
     "lr",
@@ -45,15 +49,18 @@ def check_learner_config(cfg: dict[str, Any]) -> None:
     require(cfg, "dropout", 0.0 <= float(cfg["dropout"]) < 1.0, "a float in [0, 1)")
     require(cfg, "rtg_scale", float(cfg["rtg_scale"]) > 0, "a float > 0")
     require(cfg, "updates_per_env_step", float(cfg["updates_per_env_step"]) >= 0, "a float >= 0")
+    require(cfg, "action_loss", cfg.get("action_loss") in ACTION_LOSSES, ", ".join(ACTION_LOSSES))
+    require(cfg, "beta_nll_exponent", 0.0 <= float(cfg["beta_nll_exponent"]) <= 1.0, "a float in [0, 1]")
+    require(cfg, "heldout_episodes", isinstance(cfg.get("heldout_episodes"), int) and cfg["heldout_episodes"] >= 0, "an integer >= 0")
 
 
-def initial_buffer(dataset: OfflineDataset, capacity: int, H: int) -> ReplayBuffer:
-    """The offline logs, in dataset order; if they exceed the capacity, the `capacity`
-    highest-return episodes (as ODT), still in dataset order."""
-    order = list(range(len(dataset.trajectories)))
+def initial_buffer(dataset: OfflineDataset, capacity: int, H: int, withheld: list[int] | tuple[int, ...] = ()) -> ReplayBuffer:
+    """The offline logs but the `withheld` episodes, in dataset order; if they exceed the capacity,
+    the `capacity` highest-return episodes (as ODT), still in dataset order."""
+    order = [i for i in range(len(dataset.trajectories)) if i not in set(withheld)]
     if len(order) > capacity:
-        returns = np.array([t.episode_return for t in dataset.trajectories])
-        order = sorted(np.argsort(-returns, kind="stable")[:capacity].tolist())
+        returns = np.array([dataset.trajectories[i].episode_return for i in order])
+        order = sorted(order[j] for j in np.argsort(-returns, kind="stable")[:capacity])
     buffer = ReplayBuffer(capacity, H)
     for i in order:
         buffer.add(dataset.trajectories[i], offline_index=i)
@@ -105,7 +112,9 @@ class DTTraining:
         self.ctx, self.cfg = ctx, cfg
         normalizer = ObsNormalizer.from_dataset(ctx.dataset, image_size(info.image_shape))
         self.learner = DTLearner(shape_from_config(cfg, info.obs_dim, info.act_dim, info.horizon, info.image_shape), cfg, normalizer, ctx.device)
-        self.buffer = initial_buffer(ctx.dataset, int(cfg["buffer_capacity"]), int(cfg["H"]))
+        withheld = heldout_indices(ctx.dataset, int(cfg["heldout_episodes"]))
+        self.probe = PreSuccessProbe(ctx.dataset, withheld, int(cfg["H"]))
+        self.buffer = initial_buffer(ctx.dataset, int(cfg["buffer_capacity"]), int(cfg["H"]), withheld)
         n_stages = len(info.stage_names)
         self.sampler = sampler_cls(cfg, ctx.spec.seed, n_stages, ctx.log_selection)
         self.pretrain_sampler = self.sampler if cfg["select_during_pretraining"] else pretraining_sampler_cls(cfg, ctx.spec.seed, n_stages, stream="pretraining")
@@ -160,6 +169,8 @@ class DTTraining:
             "loss": mean("loss"),
             "nll": mean("nll"),
             "nll_per_step": mean("nll_per_step"),
+            "action_mse": mean("action_mse"),
+            "heldout_presuccess_mse": self.probe(self.learner),
             "entropy": mean("entropy"),
             "temperature": self.learner.temperature,
             "lr": float(self.learner.optimizer.param_groups[0]["lr"]),

@@ -23,6 +23,11 @@ Choices made here (the paper writes η throughout):
   batch and the weighted loss keeps the scale of uniform replay (learning rates tuned for
   uniform replay still apply). This trades exact unbiasedness for lower variance (it is
   consistent, not unbiased); `self_normalise=False` gives the raw ω_i.
+* An exponent β (`is_exponent`, PER's β; Schaul et al. 2016) tempers the correction: the weights
+  are ω_i^β, self-normalised as above. β = 1 is the paper's Algorithm 1; β = 0 gives every
+  window weight 1 (the mixed batch as drawn, biased towards Y). With the paper's weights Y's
+  share of the batch's loss weight is only about |Y|/|D| (the correction undoes the selection)
+  and the effective batch is ≈ (1 − η)B; `expected_weight_share` gives both for any β.
 * An empty Y (before the first refresh) means a plain uniform batch from D, all weights 1.
 * Unbiasedness needs support everywhere: with η = 1 the items outside Y are never drawn.
 
@@ -37,7 +42,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["n_from_selected", "effective_eta", "mixed_batch_indices", "debiased_weights", "sample_debiased_batch"]
+__all__ = ["n_from_selected", "effective_eta", "mixed_batch_indices", "debiased_weights", "sample_debiased_batch", "expected_weight_share", "annealed_exponent"]
 
 
 def _check_eta(eta: float) -> float:
@@ -85,13 +90,15 @@ def mixed_batch_indices(rng: np.random.Generator, selected: ArrayLike, buffer_si
     return np.concatenate([from_y, from_d]).astype(np.int64)
 
 
-def debiased_weights(indices: ArrayLike, selected: ArrayLike, buffer_size: int, eta: float, self_normalise: bool = True, *, stratified: bool = True) -> np.ndarray:
-    """Importance weights ω_i = (1/|D|)/p_i for a batch from `mixed_batch_indices` (float64 [B]).
+def debiased_weights(indices: ArrayLike, selected: ArrayLike, buffer_size: int, eta: float, self_normalise: bool = True, *, stratified: bool = True, exponent: float = 1.0) -> np.ndarray:
+    """Importance weights ω_i^β, ω_i = (1/|D|)/p_i, for a batch from `mixed_batch_indices` (float64 [B]).
 
     p_i = η'·1{i∈Y}/|Y| + (1−η')/|D| with η' = η_eff = ⌊ηB⌋/B (B = len(indices)) when
-    `stratified`, else η' = η. `self_normalise` divides by the batch mean so the weights
-    average 1 (see the module docstring for both choices).
+    `stratified`, else η' = η. β = `exponent` (1: the paper's weights, 0: all ones).
+    `self_normalise` divides by the batch mean so the weights average 1 (see the module
+    docstring for these choices).
     """
+    exponent = _check_exponent(exponent)
     idx = np.asarray(indices, dtype=np.int64).reshape(-1)
     y = _check_selected(selected, buffer_size)
     if idx.size == 0:
@@ -104,7 +111,42 @@ def debiased_weights(indices: ArrayLike, selected: ArrayLike, buffer_size: int, 
     if np.any(p <= 0.0):
         raise ValueError("a batch index has zero probability under the mixture (eta = 1 and an index outside the selection)")
     w = (1.0 / buffer_size) / p
+    if exponent != 1.0:
+        w = w**exponent
     return w / w.mean() if self_normalise else w
+
+
+def _check_exponent(exponent: float) -> float:
+    exponent = float(exponent)
+    if not (math.isfinite(exponent) and 0.0 <= exponent <= 1.0):
+        raise ValueError(f"the importance-weight exponent must be in [0, 1], got {exponent!r}")
+    return exponent
+
+
+def expected_weight_share(batch_size: int, eta: float, n_selected: int, buffer_size: int, exponent: float = 1.0) -> tuple[float, float]:
+    """(Y's share of the batch's loss weight, the batch's effective sample size (Σω)²/Σω²) for a
+    stratified mixed batch with weights ω^β, in expectation over the draws (the ⌊ηB⌋ draws from Y
+    plus the draws from D that land in Y, each weighted ω_Y^β; the rest ω_D^β). Both are
+    invariant to self-normalisation. An empty Y gives (0, B)."""
+    exponent = _check_exponent(exponent)
+    n_y = n_from_selected(batch_size, eta, n_selected)
+    if n_y == 0:
+        return 0.0, float(batch_size)
+    eta_eff = n_y / batch_size
+    in_y = n_y + (batch_size - n_y) * n_selected / buffer_size
+    outside = batch_size - in_y
+    w_y = ((1.0 / buffer_size) / (eta_eff / n_selected + (1.0 - eta_eff) / buffer_size)) ** exponent
+    w_d = (1.0 / (1.0 - eta_eff)) ** exponent if eta_eff < 1.0 else 0.0
+    total = in_y * w_y + outside * w_d
+    return float(in_y * w_y / total), float(total**2 / (in_y * w_y**2 + outside * w_d**2))
+
+
+def annealed_exponent(final: float, start: float | None, progress: float) -> float:
+    """β at `progress` ∈ [0, 1] of training: linear from `start` to `final` (PER's schedule), or
+    `final` throughout when `start` is None."""
+    if start is None:
+        return float(final)
+    return float(start) + (float(final) - float(start)) * min(max(float(progress), 0.0), 1.0)
 
 
 def sample_debiased_batch(rng: np.random.Generator, selected: ArrayLike, buffer_size: int, batch_size: int, eta: float, self_normalise: bool = True) -> tuple[np.ndarray, np.ndarray]:

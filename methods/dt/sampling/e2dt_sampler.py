@@ -26,7 +26,7 @@ from methods.dt.sampling.pool_signals import PoolSignals, draw_pool, score_pool,
 from methods.dt.sampling.sampler_api import ExperienceSampler, SampledBatch, SelectionLogger, seed_sequence
 from methods.dt.sampling.selection_record import log_refresh_row
 from methods.dt.sampling.uniform import check_selection_config
-from methods.selection.debiased_weights import debiased_weights, mixed_batch_indices
+from methods.selection.debiased_weights import annealed_exponent, debiased_weights, expected_weight_share, mixed_batch_indices
 from methods.selection.joint_kernel import joint_kernel_submatrix
 from methods.selection.kdpp_greedy import greedy_kdpp_map
 from methods.selection.quality import check_quality_weights
@@ -44,6 +44,7 @@ class E2DTSampler(ExperienceSampler):
         self.last_refresh_update = -1
         self.last_signals: PoolSignals | None = None  # the latest pool (for tests and benchmarks)
         self.last_selected: np.ndarray | None = None  # pool positions of Y at the latest refresh
+        self.planned_updates = 0  # online updates the run plans (the β anneal runs over them)
 
     @classmethod
     def check_config(cls, cfg: dict[str, Any]) -> None:
@@ -58,7 +59,18 @@ class E2DTSampler(ExperienceSampler):
         require(cfg, "stage_source", cfg.get("stage_source") in ("env", "kmeans"), "env, kmeans")
         require(cfg, "kmeans_stages", isinstance(cfg.get("kmeans_stages"), int) and cfg["kmeans_stages"] >= 0, "an integer >= 0 (0: the task's number of stages)")
         require(cfg, "self_normalise", isinstance(cfg.get("self_normalise"), bool), "true, false")
-        require(cfg, "importance_weights", isinstance(cfg.get("importance_weights"), bool), "true, false")
+        require(cfg, "is_exponent", 0.0 <= float(cfg["is_exponent"]) <= 1.0, "a float in [0, 1] (1: the paper's weights, 0: all ω = 1)")
+        start = cfg.get("is_exponent_start")
+        require(cfg, "is_exponent_start", start is None or (not isinstance(start, str) and 0.0 <= float(start) <= 1.0), "null (no anneal) or a float in [0, 1]")
+
+    def set_schedule(self, planned_updates: int) -> None:
+        self.planned_updates = int(planned_updates)
+
+    def exponent(self, update: int) -> float:
+        """β at this update: `is_exponent`, or its linear anneal from `is_exponent_start`."""
+        start = self.cfg.get("is_exponent_start")
+        progress = update / self.planned_updates if self.planned_updates > 0 else 1.0
+        return annealed_exponent(float(self.cfg["is_exponent"]), None if start is None else float(start), progress)
 
     # the steps an ablation may replace
     def selection_quality(self, q: np.ndarray) -> np.ndarray:
@@ -84,7 +96,12 @@ class E2DTSampler(ExperienceSampler):
         signals.timings["refresh_s"] = time.perf_counter() - started
         lam = float(self.cfg["lam"])
         sign, log_det = np.linalg.slogdet(joint_kernel_submatrix(signals.z, signals.quality, selected, sigma, lam)) if len(selected) else (1.0, 0.0)
-        log_refresh_row(self, update, buffer, signals, selected, sigma, quality=signals.quality, uncertainty=signals.uncertainty, log_det_L=float(log_det) if sign > 0 else float("-inf"))
+        beta = self.exponent(update)
+        y_share, ess = expected_weight_share(int(self.cfg["batch_size"]), float(self.cfg["eta"]), len(selected), buffer.n_windows, beta)
+        log_refresh_row(
+            self, update, buffer, signals, selected, sigma, quality=signals.quality, uncertainty=signals.uncertainty,
+            log_det_L=float(log_det) if sign > 0 else float("-inf"), is_exponent=beta, y_weight_share=y_share, batch_ess=ess,
+        )  # fmt: skip
         self.refreshes += 1
         self.last_refresh_update = update
         self.last_signals, self.last_selected = signals, selected
@@ -96,10 +113,7 @@ class E2DTSampler(ExperienceSampler):
             y = self.refresh(buffer, learner, update)
         eta = float(self.cfg["eta"])
         ids = mixed_batch_indices(self.rng, y, buffer.n_windows, batch_size, eta)
-        if self.cfg["importance_weights"]:
-            weights = debiased_weights(ids, y, buffer.n_windows, eta, self_normalise=bool(self.cfg["self_normalise"]))
-        else:  # not the paper's: the mixed batch as drawn, every window weighted 1 (biased towards Y)
-            weights = np.ones(len(ids))
+        weights = debiased_weights(ids, y, buffer.n_windows, eta, self_normalise=bool(self.cfg["self_normalise"]), exponent=self.exponent(update))
         return SampledBatch(ids, weights, np.isin(ids, y))
 
     def state_dict(self) -> dict[str, Any]:

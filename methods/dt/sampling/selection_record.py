@@ -21,6 +21,9 @@ Columns (besides env_steps and wall_s, which the harness adds first):
   diversity         exp(log det(S_Y) / |Y|), S the RBF similarity of Y's embeddings at sigma
   redundancy        fraction of Y with another member at S_ij >= redundancy_threshold
   log_det_L         log det L_Y of the joint kernel (k-DPP samplers; blank otherwise)
+  is_exponent       β of the importance weights ω^β at this refresh (mixed-replay samplers; blank otherwise)
+  y_weight_share    Y's expected share of a batch's loss weight under those weights (blank otherwise)
+  batch_ess         the batch's expected effective sample size (Σω)²/Σω² (blank otherwise)
   stage_hist_Y, stage_hist_pool     counts per env stage 0..n_stages-1 as "c0;c1;...", the stage of a
                     window being that of its last valid step
   stages_covered_Y  number of env stages with at least one window in Y
@@ -39,7 +42,7 @@ SELECTION_COLUMNS = (
     "embed_s", "uncertainty_s", "quality_s", "dpp_s", "refresh_s",
     "q_mean_Y", "q_mean_pool", "rtg_quantile_mean_Y", "rtg_quantile_mean_pool",
     "uncertainty_mean_Y", "uncertainty_mean_pool", "rarity_mean_Y", "rarity_mean_pool",
-    "diversity", "redundancy", "log_det_L", "stage_hist_Y", "stage_hist_pool", "stages_covered_Y",
+    "diversity", "redundancy", "log_det_L", "is_exponent", "y_weight_share", "batch_ess", "stage_hist_Y", "stage_hist_pool", "stages_covered_Y",
 )  # fmt: skip
 
 
@@ -72,6 +75,9 @@ def selection_row(
     quality: np.ndarray | None = None,
     uncertainty: np.ndarray | None = None,
     log_det_L: float | None = None,
+    is_exponent: float | None = None,
+    y_weight_share: float | None = None,
+    batch_ess: float | None = None,
 ) -> dict[str, Any]:
     """The row for a pool with embeddings z [N, d] of which positions `selected` form Y."""
     sel = np.asarray(selected, dtype=np.int64)
@@ -102,6 +108,9 @@ def selection_row(
         "diversity": float(diag.diversity(z_y, sigma)),
         "redundancy": float(diag.redundancy(z_y, sigma, redundancy_threshold)),
         "log_det_L": "" if log_det_L is None else float(log_det_L),
+        "is_exponent": "" if is_exponent is None else float(is_exponent),
+        "y_weight_share": "" if y_weight_share is None else float(y_weight_share),
+        "batch_ess": "" if batch_ess is None else float(batch_ess),
         "stage_hist_Y": _hist(stages_y, n_stages),
         "stage_hist_pool": _hist(env_stages, n_stages),
         "stages_covered_Y": int(len(np.unique(stages_y[stages_y >= 0]))),
