@@ -146,7 +146,12 @@ def run_command(
     preflight([spec for spec, state in job_states(specs, results) if state != "done"], data_dir, dataset)
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     outcomes = launch_jobs(specs, launcher, workers, results, data_dir, device, command=command, dataset_path=dataset, slurm=slurm, ray_address=ray_address, ray_cpus_per_job=ray_cpus, console=console)
-    if print_outcomes(console, outcomes):
+    failed = print_outcomes(console, outcomes)
+    from harness.reference_context import context_lines
+
+    for line in context_lines(outcomes):
+        console.print(line, soft_wrap=True, highlight=False)
+    if failed:
         raise SystemExit(1)  # some job failed; the table says which and why
 
 

@@ -87,7 +87,7 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
                     record[key].append(value)
                 obs, stage = next_obs, int(info["stage"])
                 progress.advance(bar)
-                if terminated or truncated:
+                if terminated or truncated or corruptor.finished:
                     break
             progress.advance(bar, spec.horizon - len(record["actions"]))
             successes += bool(np.any(record["successes"]))

@@ -13,12 +13,15 @@ that the paper's sampler is meant to find.
 - early_stop: a near-miss. A critical stage s is drawn uniformly from the task's stages strictly
               between the first and the last (e.g. nut_assembly: grasp, transport or align);
               the expert runs until the episode first reaches stage >= s, then the arm stops
-              (zero motion) with the gripper command held. The episode thus fails *in* a
-              critical phase, before the expert's own time to success. Tasks with fewer than
-              three stages (or an env without stage labels) fall back to a stop time drawn
-              uniformly in [0.3, 0.8] of the horizon. (Until 2026-12 the stop time was always
-              that fraction of the horizon, which came after the expert's success on most
-              tasks; logs made with it have other file names, see offline_logs.LogsSpec.)
+              (zero motion) with the gripper command held for EARLY_STOP_DWELL steps, and the
+              logged episode ends there. It thus fails *in* a critical phase, before the
+              expert's own time to success, and adds only a few frozen steps to the logs (held
+              to the horizon, the frozen steps were a tenth of nut_assembly's logs, all at
+              critical states, and the DT learned to stop there). Tasks with fewer than three
+              stages (or an env without stage labels) fall back to a stop time drawn uniformly
+              in [0.3, 0.8] of the horizon. (Until 2026-12 the stop time was always that
+              fraction of the horizon, which came after the expert's success on most tasks;
+              logs made with it have other file names, see offline_logs.LogsSpec.)
 - random:     near-random: uniform random actions, with the expert's action on 15% of steps.
 """
 
@@ -32,7 +35,8 @@ NOISE_SIGMA = 0.3
 SEGMENT_START_P = 0.03
 SEGMENT_LENGTH = (5, 20)
 EARLY_STOP_RANGE = (0.3, 0.8)
-EARLY_STOP_VERSION = "stage-triggered"  # part of the logs file name (offline_logs.LogsSpec)
+EARLY_STOP_DWELL = 10  # early_stop: steps held after the stop before the logged episode ends
+EARLY_STOP_VERSION = "stage-triggered-dwell10"  # part of the logs file name (offline_logs.LogsSpec)
 RANDOM_EXPERT_SHARE = 0.15
 
 
@@ -49,6 +53,7 @@ class Corruptor:
     stop_stage: int = -1  # early_stop: stop on reaching this stage (-1: use stop_at instead)
     stop_at: int = -1  # early_stop: stop at this step (fallback without stages)
     stopped: bool = False
+    held_steps: int = 0  # early_stop: steps acted since the stop
     held: np.ndarray | None = None
 
     def __post_init__(self) -> None:
@@ -58,6 +63,11 @@ class Corruptor:
             else:
                 lo, hi = EARLY_STOP_RANGE
                 self.stop_at = int(self.rng.uniform(lo, hi) * self.horizon)
+
+    @property
+    def finished(self) -> bool:
+        """True when the logged episode should end here (early_stop, after its dwell)."""
+        return self.level == "early_stop" and self.held_steps >= EARLY_STOP_DWELL
 
     def act(self, expert_action: np.ndarray, t: int, stage: int = 0) -> np.ndarray:
         """The corrupted action at step t, given the expert's action and the stage label of the
@@ -83,6 +93,7 @@ class Corruptor:
             else:
                 if self.held is None:
                     self.held = a.copy()
+                self.held_steps += 1
                 out = np.zeros_like(a)
                 out[-1] = self.held[-1]
         elif self.level == "random":

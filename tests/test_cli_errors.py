@@ -14,7 +14,7 @@ from tests.cli_helpers import harness
         (["run", "--method", "bc", "--task", "lift", "--seeds", "3-1"], "bad seed range '3-1'"),
         (["run", "--method", "bc", "--task", "lift", "--set", "wat=1"], "--set wat: unknown key for method 'bc' (valid: "),
         (["run", "--method", "bc", "--task", "lift", "--set", "hidden=big"], "--set hidden='big': expected int"),
-        (["run", "--method", "bc", "--task", "lift", "--budget", "huge"], "unknown budget 'huge' (valid: paper, quick, smoke)"),
+        (["run", "--method", "bc", "--task", "lift", "--budget", "huge"], "unknown budget 'huge' (valid: medium, paper, quick, smoke)"),
         (["run", "--method", "bc", "--task", "lift", "--device", "tpu"], "unknown device 'tpu' (valid: auto, cpu, cuda)"),
         (["run", "--method", "bc", "--task", "lift", "--dataset", "/nonexistent.hdf5"], "--dataset /nonexistent.hdf5: no such file"),
         (["run", "--method", "bc", "--task", "lift", "--obs-mode", "rgbd"], "task 'lift' has no observation mode 'rgbd' (valid: state)"),

@@ -1,5 +1,5 @@
 """The early_stop quality level is a near-miss on every robosuite task: its episodes reach a
-critical stage, stop there, and fail (the logs' failures-in-critical-phases the paper's selection
+critical stage, stop there, fail, and end after a short dwell (the logs' failures-in-critical-phases the paper's selection
 is about). Real logs through the same code path as `harness data`, at each task's own (quick)
 horizon, two episodes per task."""
 
@@ -12,6 +12,7 @@ import pytest
 
 from harness.budget import get_budget
 from harness.offline_logs import LogsSpec, load_or_make_logs
+from harness.quality_levels import EARLY_STOP_DWELL
 from harness.registry import get_task
 
 if os.environ.get("CI") != "true":
@@ -38,3 +39,4 @@ def test_early_stop_episodes_stop_in_a_critical_stage_and_fail(tmp_path, name):
         assert 0 < first < len(episode), f"{name}: the arm never stopped"
         assert np.all(episode.actions[first:, -1] == episode.actions[first, -1])  # the gripper command is held
         assert int(episode.stages[first - 1]) >= 1  # it stopped on reaching a stage past the first
+        assert len(episode) == first + EARLY_STOP_DWELL  # and the logged episode ends after the dwell

@@ -119,9 +119,14 @@ def test_early_stop_stops_on_reaching_its_critical_stage_and_holds_the_gripper()
         assert 1 <= c.stop_stage <= 3  # strictly between the first and the last stage
         a = np.array([0.5, -0.5, 0.2, 0.0, 0.0, 0.0, -1.0], dtype=np.float32)
         stages = [0] * 10 + [c.stop_stage] * 5 + [0] * 5  # the label may fall back: the stop stays
-        out = np.array([c.act(a, t, s) for t, s in enumerate(stages)])
+        out = []
+        for t, s in enumerate(stages):
+            assert not c.finished
+            out.append(c.act(a, t, s))
+        out = np.array(out)
         assert np.all(out[:10] == a)
         assert np.all(out[10:, :-1] == 0.0) and np.all(out[10:, -1] == -1.0)
+        assert c.finished  # 10 steps held (EARLY_STOP_DWELL): the logged episode ends
     # without stage labels (fewer than 3 stages): the horizon-fraction stop
     c = Corruptor("early_stop", np.random.default_rng(0), horizon=100, n_stages=2)
     assert c.stop_stage == -1 and 30 <= c.stop_at <= 80

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 
 import numpy as np
@@ -19,8 +20,9 @@ import pandas as pd
 from harness.atomic_files import write_bytes_atomic
 from harness.errors import UserError
 from harness.report import figures
+from harness.report.headline import headline_section
 from harness.report.index_page import index_markdown
-from harness.report.layout import ABLATION_TASK, MANISKILL, OTHER_GROUP, PAPER_METHODS, SUITES, TABLE_I, TABLE_II, SuiteTable, TaskColumn, group_of, method_order, task_order
+from harness.report.layout import ABLATION_TASK, MANISKILL, OTHER_GROUP, PAPER_METHODS, SUITES, TABLE_I, TABLE_II, SuiteTable, TaskColumn, group_of, method_order, task_order, variant_row_name
 from harness.report.model import Report, ReportOptions, TaskStats, success_scores
 from harness.report.paper_tables import ablation_table, rows_for, suite_table
 from harness.report.paper_values import default_paper_values_file, load_paper_values
@@ -64,33 +66,30 @@ def results_csv(rows: list[dict[str, object]]) -> bytes:
 
 
 # --------------------------------------------------------------------------- the report
-def build_report(opts: ReportOptions) -> Report:
-    """Every output file, rendered in memory. Raises UserError on bad options or no runs."""
+def check_options(opts: ReportOptions) -> None:
     if not 0 < opts.threshold <= 1:
         raise UserError(f"--threshold {opts.threshold}: give the success rate as a fraction in (0, 1], e.g. 0.5 for 50%")
     if opts.expected_seeds < 1:
         raise UserError(f"--expected-seeds {opts.expected_seeds}: must be >= 1")
     if opts.reps < 10:
         raise UserError(f"--reps {opts.reps}: must be >= 10 bootstrap replicates")
-    paper = None
-    if opts.compare_paper:
-        paper = load_paper_values(opts.paper_values or default_paper_values_file(opts.out))
     if not opts.results.exists():
         raise UserError(f"--results {opts.results}: no such folder")
-    all_records = load_records(opts.results)
-    records = filter_records(all_records, opts.results, opts.budget, opts.tasks, opts.methods)
-    if records.runs.empty:
-        raise UserError("no finished runs match --tasks and --methods together")
-    budget = str(records.runs["budget"].iloc[0])
-    report = Report()
-    main = records.runs[records.runs["variant"] == "default"]
-    main_evals = records.evals[records.evals["run_id"].isin(set(main["run_id"]))]
-    scores = success_scores(main)
-    stats = TaskStats(scores, opts.reps)
-    tasks_found = set(main["task"])
-    methods_found = set(main["method"])
 
-    # the paper's tables
+
+def main_rows(runs: pd.DataFrame, variants: bool) -> pd.DataFrame:
+    """The runs of the main tables: the default variant of each method, and under `--variants`
+    every `--set` variant as a row of its own, named method[key=value,...]."""
+    if not variants:
+        return runs[runs["variant"] == "default"]
+    runs = runs.copy()
+    named = [m if v == "default" else variant_row_name(m, json.loads(o)) for m, v, o in zip(runs["method"], runs["variant"], runs["overrides"], strict=True)]
+    runs["method"] = named
+    return runs
+
+
+def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskStats, opts: ReportOptions, paper: list | None) -> None:
+    """Tables I and II, Table III, the ManiSkill figure, and the tasks in none of the paper's tables."""
     section = "The paper's tables"
     for suite, sentence in (
         (TABLE_I, "RoboSuite: mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task."),
@@ -105,31 +104,8 @@ def build_report(opts: ReportOptions) -> Report:
         ablation_table(report, main, opts, paper)
     columns = [c for c in MANISKILL.columns if opts.tasks is None or c.task in opts.tasks]
     if columns:
-        mani_methods = {m for (m, t) in scores if any(c.task == t for c in columns)}
-        rows = rows_for(mani_methods, opts, PAPER_METHODS)
-        cells = suite_table(
-            report,
-            MANISKILL,
-            columns,
-            rows,
-            stats,
-            opts,
-            paper,
-            section,
-            "ManiSkill2 (the paper shows these only as a figure): mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI.",
-        )
-        if any(cells.values()):
-            drawn = [m for m in rows if any(cells.get((m, c.task)) for c in columns)]
-            report.figure(
-                section,
-                "maniskill_success",
-                "ManiSkill2 success (the paper's figure)",
-                "ManiSkill2: mean final success (%) over seeds per task and method, whiskers the 95% stratified-bootstrap CI; '—' marks a method without runs on that task, 'n=k' a bar over fewer seeds than expected.",
-                figures.success_bars("ManiSkill2: final success", [(c.task, c.label) for c in columns], drawn, cells, opts.expected_seeds),
-            )
-        else:
-            report.notes.append("The ManiSkill2 success figure is not drawn: no finished ManiSkill2 runs (pick_cube, pick_ycb, stack_cube, turn_faucet).")
-    other_tasks = sorted(t for t in tasks_found if group_of(t) == OTHER_GROUP)
+        maniskill_figure(report, columns, scores, stats, opts, paper, section)
+    other_tasks = sorted(t for t in set(main["task"]) if group_of(t) == OTHER_GROUP)
     if other_tasks:
         other = SuiteTable("other_tasks", OTHER_GROUP, "Other tasks: mean success (%)", "", tuple(TaskColumn(t, t) for t in other_tasks))
         other_methods = {m for (m, t) in scores if t in other_tasks}
@@ -145,10 +121,41 @@ def build_report(opts: ReportOptions) -> Report:
             "Tasks found in the records that are not in the paper's tables: mean final success (%) over seeds, ± half-width of the 95% stratified-bootstrap CI.",
         )
 
-    # rliable statistics and curves, per task group
-    all_methods = method_order(methods_found)
+
+def maniskill_figure(report: Report, columns: list[TaskColumn], scores: dict, stats: TaskStats, opts: ReportOptions, paper: list | None, section: str) -> None:
+    mani_methods = {m for (m, t) in scores if any(c.task == t for c in columns)}
+    rows = rows_for(mani_methods, opts, PAPER_METHODS)
+    cells = suite_table(
+        report,
+        MANISKILL,
+        columns,
+        rows,
+        stats,
+        opts,
+        paper,
+        section,
+        "ManiSkill2 (the paper shows these only as a figure): mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI.",
+    )
+    if any(cells.values()):
+        drawn = [m for m in rows if any(cells.get((m, c.task)) for c in columns)]
+        report.figure(
+            section,
+            "maniskill_success",
+            "ManiSkill2 success (the paper's figure)",
+            "ManiSkill2: mean final success (%) over seeds per task and method, whiskers the 95% stratified-bootstrap CI; '—' marks a method without runs on that task, 'n=k' a bar over fewer seeds than expected.",
+            figures.success_bars("ManiSkill2: final success", [(c.task, c.label) for c in columns], drawn, cells, opts.expected_seeds),
+        )
+    else:
+        report.notes.append("The ManiSkill2 success figure is not drawn: no finished ManiSkill2 runs (pick_cube, pick_ycb, stack_cube, turn_faucet).")
+
+
+def rliable_and_curves(report: Report, main: pd.DataFrame, main_evals: pd.DataFrame, scores: dict, stats: TaskStats, opts: ReportOptions) -> None:
+    """Aggregates, profiles and probabilities of improvement per task group, then the sample-efficiency curves."""
+    tasks_found = set(main["task"])
+    all_methods = method_order(set(main["method"]))
+    groups = [s.group for s in SUITES] + [OTHER_GROUP]
     poi: dict[str, dict[str, Estimate]] = {}
-    for group in [s.group for s in SUITES] + [OTHER_GROUP]:
+    for group in groups:
         tasks = task_order({t for t in tasks_found if group_of(t) == group})
         if not tasks:
             continue
@@ -158,12 +165,31 @@ def build_report(opts: ReportOptions) -> Report:
         poi[group] = probability_of_improvement_figure(report, gs, all_methods, opts)
     probability_of_improvement_table(report, poi, all_methods, opts)
     matrices: dict[tuple[str, str], pd.DataFrame] = {}
-    for group in [s.group for s in SUITES] + [OTHER_GROUP]:
+    for group in groups:
         tasks = task_order({t for t in tasks_found if group_of(t) == group})
         if tasks:
             matrices |= curves_section(report, main_evals, group, tasks, all_methods, opts)
     steps_to_threshold_table(report, matrices, all_methods, task_order(tasks_found), opts)
 
+
+def build_report(opts: ReportOptions) -> Report:
+    """Every output file, rendered in memory. Raises UserError on bad options or no runs."""
+    check_options(opts)
+    paper = load_paper_values(opts.paper_values or default_paper_values_file(opts.out)) if opts.compare_paper else None
+    records = filter_records(load_records(opts.results), opts.results, opts.budget, opts.tasks, opts.methods)
+    if records.runs.empty:
+        raise UserError("no finished runs match --tasks and --methods together")
+    budget = str(records.runs["budget"].iloc[0])
+    report = Report()
+    main = main_rows(records.runs, opts.variants)
+    main_evals = records.evals[records.evals["run_id"].isin(set(main["run_id"]))].copy()
+    main_evals["method"] = main_evals["run_id"].map(dict(zip(main["run_id"], main["method"], strict=True)))
+    scores = success_scores(main)
+    stats = TaskStats(scores, opts.reps)
+
+    headline_section(report, main, opts)
+    paper_tables(report, main, scores, stats, opts, paper)
+    rliable_and_curves(report, main, main_evals, scores, stats, opts)
     sensitivity_section(report, records, opts)
 
     report.files["results.csv"] = results_csv(report.rows)

@@ -20,6 +20,7 @@ def report_command(
     threshold: Annotated[float, typer.Option(help="success rate (fraction) for the env-steps-to-threshold table, e.g. 0.5 = 50%")] = 0.5,
     expected_seeds: Annotated[int, typer.Option(help="seeds expected per cell; cells with fewer are flagged n=k/N")] = 5,
     reps: Annotated[int, typer.Option(help="stratified-bootstrap replicates per confidence interval")] = DEFAULT_REPS,
+    variants: Annotated[bool, typer.Option("--variants", help="show every --set variant (e.g. e2dt with --set is_exponent=0.5) as a row of its own in the main tables")] = False,
     paper_values: Annotated[Path | None, typer.Option(help="paper values file (default: <out>/paper_values.yaml, else the checkout's reports/paper_values.yaml)")] = None,
 ) -> None:
     """Regenerate the paper's tables and curves from the finished run records, with rliable statistics."""
@@ -39,6 +40,7 @@ def report_command(
         expected_seeds=expected_seeds,
         reps=reps,
         paper_values=paper_values,
+        variants=variants,
     )
     report = write_report(opts)
     tables = sum(1 for f in report.files if f.startswith("tables/") and f.endswith(".md"))

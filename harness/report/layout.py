@@ -106,10 +106,22 @@ def group_of(task: str) -> str:
     return OTHER_GROUP
 
 
+def base_method(method: str) -> str:
+    """`e2dt[is_exponent=0.5]` (a `--variants` row) -> `e2dt`; a plain name -> itself."""
+    return method.split("[", 1)[0]
+
+
+def variant_row_name(method: str, overrides: dict) -> str:
+    """The row name of a `--set` variant under `harness report --variants`: method[key=value,...]."""
+    return f"{method}[{','.join(f'{k}={v}' for k, v in sorted(overrides.items()))}]"
+
+
 def method_order(methods: set[str] | list[str] | tuple[str, ...]) -> list[str]:
-    """The paper's methods in the paper's order, then the ablations, then the rest by name."""
-    known = [m for m in PAPER_METHODS + ABLATION_METHODS[1:3] if m in methods]
-    return known + sorted(set(methods) - set(known))
+    """The paper's methods in the paper's order, then the ablations, then the rest by name; a
+    variant row (`method[key=value]`) right after its method, variants by name."""
+    known = [m for m in PAPER_METHODS + ABLATION_METHODS[1:3]]
+    rank = {m: i for i, m in enumerate(known)}
+    return sorted(set(methods), key=lambda m: (rank.get(base_method(m), len(known)), base_method(m), m != base_method(m), m))
 
 
 def task_order(tasks: set[str] | list[str]) -> list[str]:
@@ -117,15 +129,19 @@ def task_order(tasks: set[str] | list[str]) -> list[str]:
     return known + sorted(set(tasks) - set(known))
 
 
+def _variant_suffix(method: str) -> str:
+    return f" ({method.split('[', 1)[1].rstrip(']')})" if "[" in method else ""
+
+
 def method_label(method: str) -> str:
-    return _METHOD_LABELS.get(method, (method, ""))[0]
+    return _METHOD_LABELS.get(base_method(method), (base_method(method), ""))[0] + _variant_suffix(method)
 
 
 def method_label_tex(method: str) -> str:
     from harness.report.tables import escape_latex
 
-    label = _METHOD_LABELS.get(method)
-    return label[1] if label else escape_latex(method)
+    label = _METHOD_LABELS.get(base_method(method))
+    return (label[1] if label else escape_latex(base_method(method))) + escape_latex(_variant_suffix(method))
 
 
 def task_label(task: str) -> str:

@@ -25,6 +25,7 @@ class ReportOptions:
     expected_seeds: int = 5
     reps: int = DEFAULT_REPS
     paper_values: Path | None = None
+    variants: bool = False  # every --set variant as a row of its own (method[key=value]) in the main tables
 
 
 @dataclass

@@ -9,7 +9,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from harness.report.layout import ABLATION_LABELS, ABLATION_METHODS, ABLATION_TASK, SuiteTable, TaskColumn, method_label, method_label_tex, method_order
+from harness.report.layout import ABLATION_LABELS, ABLATION_METHODS, ABLATION_TASK, SuiteTable, TaskColumn, base_method, method_label, method_label_tex, method_order
 from harness.report.model import Report, ReportOptions, TaskStats
 from harness.report.paper_values import PaperValue, lookup
 from harness.report.statistics import Estimate, mean_estimate
@@ -72,9 +72,19 @@ def rows_for(methods_found: set[str], opts: ReportOptions, base: tuple[str, ...]
     return rows + [m for m in method_order(methods_found) if m not in rows]
 
 
+def ablation_label(method: str) -> str:
+    """Table III's row label: the paper's, plus a `--variants` row's settings."""
+    return ABLATION_LABELS[base_method(method)][0] + method_label(method)[len(method_label(base_method(method))) :]
+
+
+def ablation_label_tex(method: str) -> str:
+    return ABLATION_LABELS[base_method(method)][1] + method_label_tex(method)[len(method_label_tex(base_method(method))) :]
+
+
 def ablation_table(report: Report, runs: pd.DataFrame, opts: ReportOptions, paper: list[PaperValue] | None) -> None:
-    methods = [m for m in ABLATION_METHODS if opts.methods is None or m in opts.methods]
     task_runs = runs[runs["task"] == ABLATION_TASK]
+    variant_rows = [m for m in method_order(set(task_runs["method"])) if m != base_method(m) and base_method(m) in ABLATION_METHODS]
+    methods = [r for m in ABLATION_METHODS if opts.methods is None or m in opts.methods for r in [m] + [v for v in variant_rows if base_method(v) == m]]
     metrics = (("success_pct", "final_success", 100.0), ("redundancy_pct", "redundancy", 100.0), ("diversity", "diversity", 1.0))
     cells: dict[tuple[str, str], Estimate | None] = {}
     out_of_range = False
@@ -123,7 +133,7 @@ def ablation_table(report: Report, runs: pd.DataFrame, opts: ReportOptions, pape
         title="Table III: ablation on Nut Assembly (nut_assembly)",
         row_header="Variant",
         columns=columns,
-        rows=[Row(m, ABLATION_LABELS[m][0], ABLATION_LABELS[m][1]) for m in methods],
+        rows=[Row(m, ablation_label(m), ablation_label_tex(m)) for m in methods],
         cells=cells,
         expected_n=opts.expected_seeds,
         latex_label="tab:ablation_nut",

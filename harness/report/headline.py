@@ -1,0 +1,104 @@
+"""The report's headline: per task, does E²DT beat DT? (the paper's central claim).
+
+For every task with finished runs of `dt` and of `e2dt` (and, under `--variants`, of each e2dt
+variant row), one table row: both methods' mean final success, the IQM difference E²DT − DT with
+its 95% CI, P(E²DT > DT) with its 95% CI (both by the stratified independent bootstrap over the
+two methods' seeds, rliable's), and a verdict in words:
+
+- "E²DT beats DT": the CI of P(E²DT > DT) lies above 0.5;
+- "DT beats E²DT": it lies below 0.5;
+- "no detectable difference": the CI contains 0.5 (or there are too few seeds for a CI).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from harness.report.layout import base_method, method_label, method_label_tex, method_order, task_label, task_order
+from harness.report.model import Report, ReportOptions
+from harness.report.statistics import Estimate, interval_estimates, iqm, probability_of_improvement
+from harness.report.tables import Column, Row, Table, TextCell
+
+SECTION = "Headline: does E²DT beat DT?"
+BASELINE = "dt"
+
+
+def iqm_difference(scores_x: np.ndarray, scores_y: np.ndarray, reps: int) -> Estimate:
+    """IQM(x) − IQM(y) over seeds (runs × 1 task each), CI by the stratified independent bootstrap."""
+    n = int(min(scores_x.shape[0], scores_y.shape[0]))
+    point = iqm(scores_x) - iqm(scores_y)
+    if n < 2:
+        return Estimate(point, math.nan, math.nan, n)
+    points, intervals = interval_estimates([scores_x, scores_y], lambda x, y: np.array([iqm(x) - iqm(y)]), reps)
+    return Estimate(float(points[0]), float(intervals[0, 0]), float(intervals[1, 0]), n)
+
+
+def verdict(p: Estimate) -> str:
+    if not p.has_ci:
+        return "no detectable difference (too few seeds for a CI)"
+    if p.low > 0.5:
+        return "E²DT beats DT"
+    if p.high < 0.5:
+        return "DT beats E²DT"
+    return "no detectable difference"
+
+
+def _interval(est: Estimate, decimals: int, signed: bool = False) -> str:
+    fmt = f"{{:{'+' if signed else ''}.{decimals}f}}"
+    text = fmt.format(est.value)
+    return text + (f" [{fmt.format(est.low)}, {fmt.format(est.high)}]" if est.has_ci else "")
+
+
+def headline_section(report: Report, main: pd.DataFrame, opts: ReportOptions) -> None:
+    contenders = [m for m in method_order(set(main["method"])) if base_method(m) == "e2dt"]
+    rows, cells = [], {}
+    for task in task_order(set(main["task"])):
+        task_runs = main[main["task"] == task]
+        dt = task_runs.loc[task_runs["method"] == BASELINE, "final_success"].to_numpy(dtype=float)
+        if dt.size == 0:
+            continue
+        for method in contenders:
+            ours = task_runs.loc[task_runs["method"] == method, "final_success"].to_numpy(dtype=float)
+            if ours.size == 0:
+                continue
+            key = f"{task}/{method}"
+            p = probability_of_improvement(ours.reshape(-1, 1), dt.reshape(-1, 1), opts.reps)
+            diff = iqm_difference(ours.reshape(-1, 1), dt.reshape(-1, 1), opts.reps)
+            report.result("headline", task, method, "probability_of_improvement", p, versus=BASELINE)
+            report.result("headline", task, method, "iqm_difference", diff, versus=BASELINE)
+            said = verdict(p)
+            label = f"{task_label(task)} — {method_label(method)}"
+            label_tex = f"{task_label(task)} --- {method_label_tex(method)}"
+            rows.append(Row(key, label, label_tex))
+            cells[(key, "seeds")] = TextCell(f"{ours.size} / {dt.size}", f"{ours.size} / {dt.size}")
+            cells[(key, "means")] = TextCell(f"{100 * ours.mean():.1f} / {100 * dt.mean():.1f}", f"{100 * ours.mean():.1f} / {100 * dt.mean():.1f}")
+            cells[(key, "iqm_diff")] = TextCell(_interval(diff.scaled(100.0), 1, signed=True), _interval(diff.scaled(100.0), 1, signed=True))
+            cells[(key, "p_improvement")] = TextCell(_interval(p, 2), _interval(p, 2))
+            cells[(key, "verdict")] = TextCell(f"**{said}**", said.replace("²", "$^{2}$"))
+    if not rows:
+        report.notes.append("The headline (does E²DT beat DT?) is not shown: no task has finished runs of both e2dt and dt.")
+        return
+    table = Table(
+        key="headline_e2dt_vs_dt",
+        title="Headline: E²DT vs DT per task",
+        row_header="Task — method",
+        columns=[
+            Column("seeds", "seeds (E²DT / DT)", "seeds", None),
+            Column("means", "mean success % (E²DT / DT)", r"mean success \%", None),
+            Column("iqm_diff", "IQM difference, points [95% CI]", r"IQM diff.\ [95\% CI]", None),
+            Column("p_improvement", "P(E²DT > DT) [95% CI]", r"P(E$^{2}$DT $>$ DT) [95\% CI]", None),
+            Column("verdict", "verdict", "verdict", None),
+        ],
+        rows=rows,
+        cells=cells,
+        ci_note=False,
+    )
+    report.table(
+        SECTION,
+        table,
+        "Per task, the paper's central claim tested on these records: P(E²DT > DT) is rliable's probability of improvement over the two methods' seeds (final success_once), "
+        "the IQM difference is in success points; both CIs are 95% stratified independent bootstraps. The verdict says \"beats\" only when the CI of P(E²DT > DT) excludes 0.5.",
+    )
