@@ -8,6 +8,7 @@ import platform
 import socket
 import sys
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -15,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from rich.progress import Progress
 
 from harness.atomic_files import write_json_atomic
 from harness.budget import Budget, get_budget
@@ -28,7 +30,7 @@ from harness.progress import progress_bar
 from harness.registry import get_method, get_task
 from harness.rng_state import seed_everything
 from harness.spec import RunSpec
-from harness.store import DONE, PARTIAL, RUNNING, RunStore
+from harness.store import DONE, PARTIAL, RUNNING, RunFolder, RunStore
 from harness.task_api import Task
 
 
@@ -104,12 +106,7 @@ def run_one(
     # --- validation: nothing is written before all of this passes
     if checkpoint_every_s is None:
         checkpoint_every_s = float(os.environ.get("HARNESS_CHECKPOINT_EVERY_S", "60"))
-    method_cls = get_method(spec.method)
-    task = get_task(spec.task)
-    budget = get_budget(spec.budget)
-    config = resolve_config(spec.method, spec.task, spec.budget, spec.overrides)
-    method_cls.check_config(config)
-    device = resolve_device(device)
+    method_cls, task, budget, config, device = _resolve_run(spec, device)
     folder = RunStore(results).folder(spec)
     state = folder.state()
     if state == DONE:
@@ -123,36 +120,11 @@ def run_one(
 
     # --- the run
     with folder.lock():
-        resuming = state == PARTIAL and folder.load_checkpoint() is not None
-        if state == PARTIAL and not resuming:
-            folder.reset()
-        write_json_atomic(folder.spec_file, spec.to_dict())
-        write_json_atomic(
-            folder.config_file,
-            {"config": config, "budget": budget.to_dict(), "horizon": horizon, "dataset": {"path": dataset.path, "sha256": dataset.sha256, "episodes": len(dataset.trajectories)}, "device": device},
-        )
-        previous = folder.status()
-        folder.write_status(
-            state="running",
-            reason="",
-            command=command or " ".join(sys.argv),
-            git_commit=harness_commit(),
-            started_at=previous.get("started_at") or _now(),
-            resumed_at=(previous.get("resumed_at", []) + [_now()]) if resuming else previous.get("resumed_at", []),
-            host=socket.gethostname(),
-            versions={"python": platform.python_version(), "torch": torch.__version__, "numpy": np.__version__},
-            pid=os.getpid(),
-        )
+        resuming = _open_run_folder(folder, state, spec, config, budget, horizon, dataset, device, command)
         seed_everything(spec.seed)
         torch.set_num_threads(int(os.environ.get("HARNESS_TORCH_THREADS", "1")))
         with progress_bar() as progress:
-            offline_bar = progress.add_task(f"{spec.method} offline", total=max(budget.offline_steps, 1), info="grad steps", visible=show_progress)
-            online_bar = progress.add_task(f"{spec.method} online", total=budget.online_steps, info="env steps", visible=show_progress)
-
-            def on_progress(ctx: TrainContext) -> None:
-                progress.update(offline_bar, completed=ctx.offline_step if budget.offline_steps else 1)
-                progress.update(online_bar, completed=ctx.env_steps, info=f"env steps, evals {ctx.evals_done}/{len(budget.eval_points())}")
-
+            on_progress = _progress_callback(progress, spec.method, budget, show_progress)
             ctx = TrainContext(
                 spec=spec,
                 config=config,
@@ -168,26 +140,89 @@ def run_one(
                 checkpoint_every_s=checkpoint_every_s,
             )
             ctx.log(f"{'resuming' if resuming else 'starting'} {spec.run_id} on {device}")
-            try:
-                method_cls().train(ctx)
-                missing = len(budget.eval_points()) - ctx.evals_done
-                if missing:
-                    raise RuntimeError(f"method {spec.method!r} ended with {missing} of {len(budget.eval_points())} evaluations not run")
-                if ctx.env_steps != budget.online_steps:
-                    raise RuntimeError(f"method {spec.method!r} used {ctx.env_steps} of {budget.online_steps} online env steps")
-            except BaseException as exc:
-                reason = f"{type(exc).__name__}: {exc}"
-                ctx.log("failed: " + reason + "\n" + traceback.format_exc())
-                folder.write_status(state="failed", reason=reason, failed_at=_now())
-                ctx.close()
-                raise
-            ctx.close()
+            _train_or_record_failure(method_cls, ctx)
             wall = ctx.wall_s
-        summary = summarise(folder.csv("eval"), budget.online_steps, wall)
-        write_json_atomic(folder.summary_file, summary)
-        folder.write_status(state="done", finished_at=_now(), wall_s=round(wall, 3))
-        ctx.log(f"done: final success_once={summary['final_success_once']:.3f}")
+        summary = _finish_run(folder, budget, ctx, wall)
     return RunOutcome(spec, "done", folder.path, summary)
+
+
+def _resolve_run(spec: RunSpec, device: str) -> tuple[type, Task, Budget, dict[str, Any], str]:
+    """The run's method class, task, budget, resolved config and device. Raises UserError on an
+    unknown name, a config the method rejects or an unusable device; reads and writes no run file."""
+    method_cls = get_method(spec.method)
+    task = get_task(spec.task)
+    budget = get_budget(spec.budget)
+    config = resolve_config(spec.method, spec.task, spec.budget, spec.overrides)
+    method_cls.check_config(config)
+    return method_cls, task, budget, config, resolve_device(device)
+
+
+def _open_run_folder(folder: RunFolder, state: str, spec: RunSpec, config: dict[str, Any], budget: Budget, horizon: int, dataset: OfflineDataset, device: str, command: str) -> bool:
+    """Under the folder's lock: resume a partial run that has a checkpoint (else wipe it), write
+    spec.json and config.json, and mark the run as running. Returns whether it resumes."""
+    resuming = state == PARTIAL and folder.load_checkpoint() is not None
+    if state == PARTIAL and not resuming:
+        folder.reset()
+    write_json_atomic(folder.spec_file, spec.to_dict())
+    write_json_atomic(
+        folder.config_file,
+        {"config": config, "budget": budget.to_dict(), "horizon": horizon, "dataset": {"path": dataset.path, "sha256": dataset.sha256, "episodes": len(dataset.trajectories)}, "device": device},
+    )
+    previous = folder.status()
+    folder.write_status(
+        state="running",
+        reason="",
+        command=command or " ".join(sys.argv),
+        git_commit=harness_commit(),
+        started_at=previous.get("started_at") or _now(),
+        resumed_at=(previous.get("resumed_at", []) + [_now()]) if resuming else previous.get("resumed_at", []),
+        host=socket.gethostname(),
+        versions={"python": platform.python_version(), "torch": torch.__version__, "numpy": np.__version__},
+        pid=os.getpid(),
+    )
+    return resuming
+
+
+def _progress_callback(progress: Progress, method: str, budget: Budget, show_progress: bool) -> Callable[[TrainContext], None]:
+    """Adds the offline (grad steps) and online (env steps) bars; returns the callback that moves them."""
+    offline_bar = progress.add_task(f"{method} offline", total=max(budget.offline_steps, 1), info="grad steps", visible=show_progress)
+    online_bar = progress.add_task(f"{method} online", total=budget.online_steps, info="env steps", visible=show_progress)
+
+    def on_progress(ctx: TrainContext) -> None:
+        progress.update(offline_bar, completed=ctx.offline_step if budget.offline_steps else 1)
+        progress.update(online_bar, completed=ctx.env_steps, info=f"env steps, evals {ctx.evals_done}/{len(budget.eval_points())}")
+
+    return on_progress
+
+
+def _train_or_record_failure(method_cls: type, ctx: TrainContext) -> None:
+    """Trains a fresh method, checks it ran every evaluation and used every online env step, and
+    closes ctx. On any exception (KeyboardInterrupt included) it logs the traceback, marks
+    status.json failed, closes ctx and re-raises."""
+    method, budget = ctx.spec.method, ctx.budget
+    try:
+        method_cls().train(ctx)
+        missing = len(budget.eval_points()) - ctx.evals_done
+        if missing:
+            raise RuntimeError(f"method {method!r} ended with {missing} of {len(budget.eval_points())} evaluations not run")
+        if ctx.env_steps != budget.online_steps:
+            raise RuntimeError(f"method {method!r} used {ctx.env_steps} of {budget.online_steps} online env steps")
+    except BaseException as exc:
+        reason = f"{type(exc).__name__}: {exc}"
+        ctx.log("failed: " + reason + "\n" + traceback.format_exc())
+        ctx.folder.write_status(state="failed", reason=reason, failed_at=_now())
+        ctx.close()
+        raise
+    ctx.close()
+
+
+def _finish_run(folder: RunFolder, budget: Budget, ctx: TrainContext, wall: float) -> dict[str, Any]:
+    """Writes summary.json from eval.csv, marks the run done and logs the headline; returns the summary."""
+    summary = summarise(folder.csv("eval"), budget.online_steps, wall)
+    write_json_atomic(folder.summary_file, summary)
+    folder.write_status(state="done", finished_at=_now(), wall_s=round(wall, 3))
+    ctx.log(f"done: final success_once={summary['final_success_once']:.3f}")
+    return summary
 
 
 def _now() -> str:
