@@ -155,6 +155,19 @@ def run_command(
         raise SystemExit(1)  # some job failed; the table says which and why
 
 
+@app.command("export")
+def export_command(
+    to: Annotated[Path, typer.Option(help="destination results folder (e.g. reports/reference/records)")],
+    results: Annotated[Path, typer.Option(help="results folder to copy from")] = Path("results"),
+    only: Annotated[str | None, typer.Option(help="only run ids starting with these prefixes, comma-separated (e.g. medium/nut_assembly)")] = None,
+) -> None:
+    """Copy finished runs' small records (spec, config, status, eval/train/selection CSVs, summary; no checkpoints) to another results folder."""
+    from harness.record_export import export_records
+
+    copied = export_records(results, to, [p for p in (only or "").split(",") if p] or None)
+    console.print(f"exported {len(copied)} finished run(s) to {to}")
+
+
 @app.command("bench")
 def bench_command(
     name: Annotated[str, typer.Argument(help="benchmark name (dpp, sampler, ...)")],
