@@ -98,10 +98,11 @@ def test_context_line_names_the_reference_and_the_paper(tmp_path):
     assert "no reference benchmark cell" in context_line("relo", "lift", "medium", 0.5, results, paper)
 
 
-def test_the_committed_reference_report_rerenders_byte_identically():
-    """reports/reference/ is `harness report --results reports/reference/records --out reports/reference --compare-paper --variants`."""
-    records = REFERENCE / "records"
-    assert records.is_dir(), "the reference benchmark's records are committed under reports/reference/records"
-    report = build_report(ReportOptions(results=records, out=REFERENCE, compare_paper=True, variants=True))
+def test_the_committed_reference_report_rerenders_byte_identically(monkeypatch):
+    """reports/reference/ is `harness report --results reports/reference/records --out reports/reference --compare-paper --variants`,
+    run from the repository root (the index page names the --results folder as given)."""
+    assert (REFERENCE / "records").is_dir(), "the reference benchmark's records are committed under reports/reference/records"
+    monkeypatch.chdir(REPO)
+    report = build_report(ReportOptions(results=Path("reports/reference/records"), out=Path("reports/reference"), compare_paper=True, variants=True))
     for relative, data in sorted(report.files.items()):
         assert (REFERENCE / relative).read_bytes() == data, f"reports/reference/{relative} differs from a fresh render"
