@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from methods.selection.debiased_weights import debiased_weights, effective_eta, mixed_batch_indices, n_from_selected, sample_debiased_batch
+from methods.selection.debiased_weights import annealed_exponent, debiased_weights, effective_eta, expected_weight_share, mixed_batch_indices, n_from_selected, sample_debiased_batch
 
 BUFFER = 60
 SELECTED = np.array([3, 7, 11, 19, 23, 31, 37, 41, 47, 53, 57, 59])
@@ -83,3 +83,42 @@ def test_bad_inputs_raise() -> None:
         mixed_batch_indices(rng, SELECTED, BUFFER, 8, 1.2)
     with pytest.raises(ValueError, match="batch indices"):
         debiased_weights(np.array([0, 99]), SELECTED, BUFFER, 0.5)
+
+
+def test_exponent_one_is_the_papers_weights_and_zero_is_all_ones() -> None:
+    rng = np.random.default_rng(3)
+    selected = np.array([2, 5, 7, 11])
+    idx = mixed_batch_indices(rng, selected, 40, 10, 0.7)
+    paper = debiased_weights(idx, selected, 40, 0.7, self_normalise=False)
+    eta_eff = 7 / 10
+    expected = (1 / 40) / (eta_eff * np.isin(idx, selected) / 4 + (1 - eta_eff) / 40)
+    np.testing.assert_allclose(paper, expected)
+    np.testing.assert_array_equal(debiased_weights(idx, selected, 40, 0.7, self_normalise=False, exponent=1.0), paper)
+    np.testing.assert_array_equal(debiased_weights(idx, selected, 40, 0.7, exponent=0.0), np.ones(10))
+    np.testing.assert_allclose(debiased_weights(idx, selected, 40, 0.7, self_normalise=False, exponent=0.5), np.sqrt(paper))
+    with pytest.raises(ValueError, match="exponent must be in"):
+        debiased_weights(idx, selected, 40, 0.7, exponent=1.5)
+
+
+@pytest.mark.parametrize("exponent", [0.0, 0.5, 1.0])
+def test_expected_weight_share_and_ess_match_monte_carlo(exponent: float) -> None:
+    rng = np.random.default_rng(0)
+    selected = np.arange(0, 400, 8)  # |Y| = 50 of |D| = 400
+    shares, ess = [], []
+    for _ in range(4000):
+        idx = mixed_batch_indices(rng, selected, 400, 32, 0.7)
+        w = debiased_weights(idx, selected, 400, 0.7, exponent=exponent)
+        shares.append(w[np.isin(idx, selected)].sum() / w.sum())
+        ess.append(w.sum() ** 2 / (w**2).sum())
+    share, expected_ess = expected_weight_share(32, 0.7, 50, 400, exponent)
+    assert share == pytest.approx(np.mean(shares), abs=0.01)
+    assert expected_ess == pytest.approx(np.mean(ess), rel=0.05)
+    if exponent == 0.0:
+        assert expected_ess == 32.0
+    if exponent == 1.0:  # the paper's weights: Y keeps about |Y|/|D| of the loss weight
+        assert share == pytest.approx(50 / 400, abs=0.01)
+
+
+def test_annealed_exponent_is_linear_and_clamped() -> None:
+    assert [annealed_exponent(1.0, 0.4, p) for p in (-1.0, 0.0, 0.5, 1.0, 2.0)] == pytest.approx([0.4, 0.4, 0.7, 1.0, 1.0])
+    assert annealed_exponent(0.3, None, 0.0) == 0.3
