@@ -77,7 +77,7 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
             obs, info = env.reset(seed=reset_seed)
             expert.reset(env, rng)
             corruptor = Corruptor(level, rng, spec.horizon, noise_sigma=NOISE_SIGMA * spec.noise_scale, n_stages=len(task.stage_names))
-            stage = int(info.get("stage", 0))
+            stage = 0  # before the first step (ManiSkill's reset info reports stage 1, a stale grasp flag, after the first episode)
             record: dict[str, list] = {k: [] for k in ("obs", "next_obs", "actions", "rewards", "states", "stages", "successes")}
             for t in range(spec.horizon):
                 state = env.unwrapped.get_state()
