@@ -12,7 +12,7 @@ import csv
 import math
 from pathlib import Path
 
-import yaml
+from harness.report.paper_values import load_paper_values
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 REFERENCE_RESULTS = REPO_ROOT / "reports" / "reference" / "results.csv"
@@ -47,9 +47,9 @@ def reference_budget(path: Path = REFERENCE_RESULTS) -> str | None:
 def paper_success(method: str, task: str, path: Path = PAPER_VALUES) -> tuple[float, float | None] | None:
     if not path.is_file():
         return None
-    for v in (yaml.safe_load(path.read_text()) or {}).get("values", []):
-        if v.get("method") == method and v.get("task") == task and v.get("metric") == "success_pct":
-            return float(v["mean"]), (None if v.get("ci") is None else float(v["ci"]))
+    for v in load_paper_values(path):
+        if v.method == method and v.task == task and v.metric == "success_pct":
+            return v.mean, v.ci
     return None
 
 

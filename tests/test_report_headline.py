@@ -89,7 +89,7 @@ def test_context_line_names_the_reference_and_the_paper(tmp_path):
         writer.writerow(["table1_robosuite", "nut_assembly", "e2dt", "", "success_pct", "", "40.0", "30.0", "50.0", "5"])
     (tmp_path / "index.md").write_text("# report\n\n- **budget**: `medium`\n")
     paper = tmp_path / "paper_values.yaml"
-    paper.write_text("values:\n  - {method: e2dt, task: nut_assembly, metric: success_pct, mean: 48.2, ci: 2.5}\n")
+    paper.write_text("values:\n  - {table: tab:sim_robosuite, row: E2DT, column: NutAsm, method: e2dt, task: nut_assembly, metric: success_pct, mean: 48.2, ci: 2.5}\n")
     line = context_line("e2dt", "nut_assembly", "quick", 0.1, results, paper)
     assert line == (
         "e2dt on nut_assembly (quick): final success_once 0.10; reference benchmark 0.40 ± 0.10 over 5 seeds "
