@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from harness.budget import get_budget
-from harness.method_config import parse_overrides
+from harness.method_config import parse_overrides, resolve_config
 from harness.registry import get_method, task_name_for_obs_mode
 from harness.spec import RunSpec, parse_seeds
 from harness.store import RunStore
@@ -16,7 +16,9 @@ def split_list(text: str) -> list[str]:
 
 
 def expand_jobs(methods: str, tasks: str, seeds: str, budget: str, overrides: list[str], obs_mode: str | None = None) -> list[RunSpec]:
-    """Validates every name first (unknown method/task/budget/obs mode/--set key -> UserError).
+    """Validates every name first (unknown method/task/budget/obs mode/--set key -> UserError),
+    then every job's resolved config with its method's `check_config` (a bad --set value, e.g.
+    `H=0` or `eta=2`, -> UserError): nothing is written or launched for a grid with a bad job.
 
     `obs_mode` picks each task's registered variant for that observation mode
     (`pick_cube` + rgbd -> `pick_cube_rgbd`), which is then the run's task and part of its id.
@@ -28,6 +30,9 @@ def expand_jobs(methods: str, tasks: str, seeds: str, budget: str, overrides: li
     task_names = [task_name_for_obs_mode(name, obs_mode) for name in split_list(tasks)]
     seed_list = parse_seeds(seeds)
     parsed = {m: parse_overrides(m, overrides) for m in method_names}
+    for m in method_names:  # the config depends on method, task and budget, not on the seed
+        for t in task_names:
+            get_method(m).check_config(resolve_config(m, t, budget, parsed[m]))
     return [RunSpec(m, t, s, budget, parsed[m]) for m in method_names for t in task_names for s in seed_list]
 
 

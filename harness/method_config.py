@@ -7,6 +7,8 @@ sections it extends (the E²DT variants extend `dt`).
 
 from __future__ import annotations
 
+import math
+import re
 from importlib import resources
 from typing import Any
 
@@ -79,6 +81,20 @@ def _coerce(key: str, value: Any, default: Any) -> Any:
     raise UserError(f"--set {key}={value!r}: expected {type(default).__name__} (default {default!r})")
 
 
+# YAML 1.1 reads "3e-4" (no dot) as a string; a user typing it means the number
+_SCIENTIFIC = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
+def _parse_value(text: str) -> Any:
+    """A `--set` value as YAML reads it, with scientific notation read as a float."""
+    if _SCIENTIFIC.fullmatch(text.strip()):
+        return float(text)
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
 def parse_overrides(method: str, pairs: list[str]) -> tuple[tuple[str, Any], ...]:
     """`["lr=3e-4", "H=20"]` -> sorted, type-checked ((key, value), ...)."""
     defaults = default_config(method)
@@ -92,11 +108,10 @@ def parse_overrides(method: str, pairs: list[str]) -> tuple[tuple[str, Any], ...
             raise UserError(f"--set {key}: renamed for method {method!r}, use {renamed_keys(method)[key]}")
         if key not in defaults:
             raise UserError(f"--set {key}: unknown key for method {method!r} (valid: {', '.join(sorted(defaults))})")
-        try:
-            value = yaml.safe_load(text)
-        except yaml.YAMLError:
-            value = text
-        parsed[key] = _coerce(key, value, defaults[key])
+        value = _coerce(key, _parse_value(text), defaults[key])
+        if isinstance(value, float) and not math.isfinite(value):
+            raise UserError(f"--set {key}={text.strip()}: expected a finite number (default {defaults[key]!r})")
+        parsed[key] = value
     return tuple(sorted(parsed.items()))
 
 
@@ -118,3 +133,28 @@ def require(cfg: dict[str, Any], key: str, ok: bool, valid: str) -> None:
     """Raise the one-line UserError for a method config value that fails its check `ok`."""
     if not ok:
         raise UserError(f"method config: {key}={cfg.get(key)!r} is invalid (valid: {valid})")
+
+
+def is_number(value: Any) -> bool:
+    """A finite int or float (not a bool)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def require_number(cfg: dict[str, Any], key: str, low: float, high: float = math.inf, *, low_open: bool = False, high_open: bool = False) -> None:
+    """`cfg[key]` is a finite number between low and high (each end included unless *_open)."""
+    value = cfg.get(key)
+    above = is_number(value) and (value > low if low_open else value >= low)
+    below = is_number(value) and (value < high if high_open else value <= high)
+    if math.isinf(low) and math.isinf(high):
+        valid = "a finite number"
+    elif math.isinf(high):
+        valid = f"a finite number {'>' if low_open else '>='} {low:g}"
+    else:
+        valid = f"a number in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+    require(cfg, key, above and below, valid)
+
+
+def require_int(cfg: dict[str, Any], key: str, low: int) -> None:
+    """`cfg[key]` is an int (not a bool) >= low."""
+    value = cfg.get(key)
+    require(cfg, key, isinstance(value, int) and not isinstance(value, bool) and value >= low, f"an integer >= {low}")

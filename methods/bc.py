@@ -13,6 +13,7 @@ from torch import nn
 
 from harness.dataset import Trajectory
 from harness.method_api import Method, TrainContext
+from harness.method_config import require, require_int, require_number
 from harness.registry import register_method
 from methods.obs_encoder import ImageObsEncoder, image_size
 from methods.obs_normalizer import ObsNormalizer
@@ -43,6 +44,15 @@ class BCPolicy:
 
 @register_method("bc")
 class BehaviourCloning(Method):
+    @classmethod
+    def check_config(cls, config: dict[str, Any]) -> None:
+        for key in ("hidden", "layers", "batch_size"):
+            require_int(config, key, 1)
+        require_number(config, "lr", 0.0, low_open=True)
+        require_number(config, "explore_std", 0.0)
+        require_number(config, "updates_per_env_step", 0.0)
+        require(config, "train_on", config.get("train_on") in ("success", "all"), "success, all")
+
     def train(self, ctx: TrainContext) -> None:
         cfg = ctx.config
         info = ctx.task_info

@@ -59,11 +59,9 @@ def test_single_job_runs_in_process_then_is_skipped(results_dir, data_dir):
 
 
 def test_a_failing_job_exits_1_with_its_reason(results_dir, data_dir):
-    result = invoke(
-        "run", "--method", "bc", "--task", "toy_reach", "--seed", "0", "--budget", "smoke", "--set", "hidden=-1", "--results", str(results_dir), "--data-dir", str(data_dir), "--device", "cpu"
-    )
+    result = invoke("run", "--method", "bc", "--task", "toy_reach_faulty", "--seed", "0", "--budget", "smoke", "--results", str(results_dir), "--data-dir", str(data_dir), "--device", "cpu")
     assert result.exit_code == 1, result.output
-    assert "failed" in result.output and "negative dimension" in result.output
+    assert "failed" in result.output and "simulated env fault" in result.output
 
 
 def test_bad_launcher_options_are_one_line_user_errors():

@@ -26,11 +26,11 @@ def one_torch_thread(monkeypatch):
 
 def test_pool_runs_jobs_in_parallel_and_survives_a_failing_job(results_dir, data_dir):
     good = [RunSpec("bc", "toy_reach", seed, "smoke") for seed in (0, 1)]
-    bad = RunSpec("bc", "toy_reach", 0, "smoke", (("hidden", -1),))  # the method raises in train()
+    bad = RunSpec("bc", "toy_reach_faulty", 0, "smoke")  # the env raises in train()
     outcomes = launch_jobs(good + [bad], "local", 2, results_dir, data_dir, "cpu", imports=["tests.toy_task"], show_progress=False)
     assert [o.run_id for o in outcomes] == [s.run_id for s in good + [bad]]
     assert [o.state for o in outcomes] == ["done", "done", "failed"]
-    assert "negative dimension" in outcomes[2].reason
+    assert "simulated env fault" in outcomes[2].reason
     store = RunStore(results_dir)
     assert all(store.folder(s).state() == DONE for s in good)
     assert store.folder(bad).status()["state"] == "failed"

@@ -25,10 +25,10 @@ def ray_instance():
 
 def test_ray_tasks_run_jobs_skip_done_and_report_failures(ray_instance, results_dir, data_dir):
     good = [RunSpec("bc", "toy_reach", seed, "smoke") for seed in (0, 1)]
-    bad = RunSpec("bc", "toy_reach", 0, "smoke", (("hidden", -1),))
+    bad = RunSpec("bc", "toy_reach_faulty", 0, "smoke")  # the env raises in train()
     outcomes = launch_jobs(good + [bad], "ray", 2, results_dir, data_dir, "cpu", imports=["tests.toy_task"], show_progress=False)
     assert [o.state for o in outcomes] == ["done", "done", "failed"]
-    assert "negative dimension" in outcomes[2].reason
+    assert "simulated env fault" in outcomes[2].reason
     assert all(o.launcher == "ray" for o in outcomes)
     store = RunStore(results_dir)
     assert all(store.folder(s).state() == DONE for s in good)

@@ -25,11 +25,11 @@ submitit = pytest.importorskip("submitit")
 
 def test_job_array_runs_jobs_and_reports_a_failing_one(results_dir, data_dir):
     good = RunSpec("bc", "toy_reach", 0, "smoke")
-    bad = RunSpec("bc", "toy_reach", 0, "smoke", (("hidden", -1),))
+    bad = RunSpec("bc", "toy_reach_faulty", 0, "smoke")  # the env raises in train()
     options = SlurmOptions.load("local_test")
     outcomes = launch_jobs([good, bad], "slurm", 2, results_dir, data_dir, "cpu", imports=["tests.toy_task"], slurm=options, show_progress=False)
     assert [o.state for o in outcomes] == ["done", "failed"]
-    assert "negative dimension" in outcomes[1].reason
+    assert "simulated env fault" in outcomes[1].reason
     assert all(o.launcher == "slurm" and o.extra["slurm_job_id"] for o in outcomes)
     assert RunStore(results_dir).folder(good).state() == DONE
     assert (results_dir / "_launch" / "slurm").is_dir()  # submitit's logs and pickles

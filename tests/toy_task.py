@@ -129,3 +129,26 @@ def toy_goal_view(self, env):
     tol = np.full(2, 0.1, np.float32)
     space = GoalSpace("toy_reach", lambda o: np.asarray(o, np.float32)[..., 2:4].copy(), lambda o: np.asarray(o, np.float32)[..., 0:2].copy(), -tol, tol, False, ("x", "y"))
     return GoalView(env, space)
+
+
+class PointReachFaultyEnv(PointReachEnv):
+    """The toy env, except that a training episode (README: training reset seeds are
+    1000000·(s+1) + j, below the offline logs' 10000000 + ...) fails at its first step: a job
+    that passes every pre-flight check and then fails inside `train()`."""
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self.faulty = seed is not None and 1_000_000 <= seed < 10_000_000
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action):
+        if self.faulty:
+            raise RuntimeError("simulated env fault in a training episode")
+        return super().step(action)
+
+
+@register_task("toy_reach_faulty")
+class ToyReachFaultyTask(ToyReachTask):
+    name = "toy_reach_faulty"
+
+    def make_env(self, horizon: int, **options) -> gym.Env:
+        return PointReachFaultyEnv(horizon)

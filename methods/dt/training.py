@@ -5,6 +5,7 @@ module imports no sampler: the table hands it the classes)."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -12,7 +13,7 @@ import numpy as np
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 from harness.method_api import Method, TrainContext
-from harness.method_config import require
+from harness.method_config import require, require_int, require_number
 from methods.dt.action_loss import ACTION_LOSSES
 from methods.dt.heldout_probe import PreSuccessProbe, heldout_indices
 from methods.dt.learner import DTLearner, UpdateStats, shape_from_config
@@ -43,15 +44,23 @@ TRAIN_COLUMNS = (
 
 
 def check_learner_config(cfg: dict[str, Any]) -> None:
-    for key in ("H", "embed_dim", "n_layers", "n_heads", "batch_size", "buffer_capacity", "embed_batch_size"):
-        require(cfg, key, isinstance(cfg.get(key), int) and cfg[key] >= 1, "an integer >= 1")
+    for key in ("H", "embed_dim", "n_layers", "n_heads", "batch_size", "buffer_capacity", "embed_batch_size", "log_every"):
+        require_int(cfg, key, 1)
     require(cfg, "n_heads", cfg["embed_dim"] % cfg["n_heads"] == 0, f"a divisor of embed_dim={cfg['embed_dim']}")
-    require(cfg, "dropout", 0.0 <= float(cfg["dropout"]) < 1.0, "a float in [0, 1)")
-    require(cfg, "rtg_scale", float(cfg["rtg_scale"]) > 0, "a float > 0")
-    require(cfg, "updates_per_env_step", float(cfg["updates_per_env_step"]) >= 0, "a float >= 0")
+    require_number(cfg, "dropout", 0.0, 1.0, high_open=True)
+    for key in ("lr", "rtg_scale", "init_temperature"):
+        require_number(cfg, key, 0.0, low_open=True)
+    for key in ("weight_decay", "grad_clip", "temperature_lr", "updates_per_env_step"):
+        require_number(cfg, key, 0.0)
+    require_int(cfg, "warmup_steps", 0)
+    for key in ("log_std_min", "log_std_max", "fixed_log_std", "target_entropy_per_dim", "eval_target_mult", "rollout_target_mult"):
+        require_number(cfg, key, -math.inf)
+    require(cfg, "log_std_max", cfg["log_std_min"] < cfg["log_std_max"], f"a number > log_std_min={cfg['log_std_min']}")
     require(cfg, "action_loss", cfg.get("action_loss") in ACTION_LOSSES, ", ".join(ACTION_LOSSES))
-    require(cfg, "beta_nll_exponent", 0.0 <= float(cfg["beta_nll_exponent"]) <= 1.0, "a float in [0, 1]")
-    require(cfg, "heldout_episodes", isinstance(cfg.get("heldout_episodes"), int) and cfg["heldout_episodes"] >= 0, "an integer >= 0")
+    require_number(cfg, "beta_nll_exponent", 0.0, 1.0)
+    require_int(cfg, "heldout_episodes", 0)
+    for key in ("select_during_pretraining", "log_selection_diagnostics"):
+        require(cfg, key, isinstance(cfg.get(key), bool), "true, false")
 
 
 def initial_buffer(dataset: OfflineDataset, capacity: int, H: int, withheld: list[int] | tuple[int, ...] = ()) -> ReplayBuffer:

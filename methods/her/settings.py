@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from harness.errors import UserError
+from harness.method_config import is_number
 
 GOAL_STRATEGIES = ("future", "final", "episode")
 
@@ -16,6 +17,9 @@ def check_sb3_config(method: str, config: dict[str, Any], goal_conditioned: bool
     for key in ("batch_size", "train_freq", "offline_log_every"):
         if int(config[key]) < 1:
             raise UserError(f"{method}: {key} must be >= 1, got {config[key]!r}")
+    learning_rate = config.get("learning_rate")
+    if not is_number(learning_rate) or learning_rate <= 0:
+        raise UserError(f"{method}: learning_rate must be a finite number > 0, got {learning_rate!r}")
     for key in ("learning_starts", "gradient_steps"):
         if int(config[key]) < 0:
             raise UserError(f"{method}: {key} must be >= 0, got {config[key]!r}")
