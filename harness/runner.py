@@ -202,11 +202,11 @@ def _train_or_record_failure(method_cls: type, ctx: TrainContext) -> None:
     method, budget = ctx.spec.method, ctx.budget
     try:
         method_cls().train(ctx)
+        if ctx.env_steps != budget.online_steps:
+            raise RuntimeError(f"method {method!r} used {ctx.env_steps} of {budget.online_steps} online env steps")
         missing = len(budget.eval_points()) - ctx.evals_done
         if missing:
             raise RuntimeError(f"method {method!r} ended with {missing} of {len(budget.eval_points())} evaluations not run")
-        if ctx.env_steps != budget.online_steps:
-            raise RuntimeError(f"method {method!r} used {ctx.env_steps} of {budget.online_steps} online env steps")
     except BaseException as exc:
         reason = f"{type(exc).__name__}: {exc}"
         ctx.log("failed: " + reason + "\n" + traceback.format_exc())
@@ -227,4 +227,3 @@ def _finish_run(folder: RunFolder, budget: Budget, ctx: TrainContext, wall: floa
 
 def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
-
