@@ -10,10 +10,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def harness(*args: str, timeout: float = 300, env: dict | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess:
+def harness(*args: str, timeout: float = 300, env: dict | None = None, cwd: Path | None = None, script: str | None = None) -> subprocess.CompletedProcess:
+    """`harness ARGS` as `python -m harness.cli ARGS`, or through `script` (python -c) that ends by calling the CLI."""
     full_env = os.environ | {"HARNESS_QUIET": "1", "PYTHONPATH": str(ROOT)} | (env or {})
     return subprocess.run(
-        [sys.executable, "-m", "harness.cli", *args],
+        [sys.executable, *(["-c", script] if script else ["-m", "harness.cli"]), *args],
         capture_output=True,
         text=True,
         timeout=timeout,

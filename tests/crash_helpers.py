@@ -36,3 +36,82 @@ def killed_after_evaluation(monkeypatch: pytest.MonkeyPatch, n: int) -> Iterator
             yield
     finally:
         monkeypatch.setattr(method_api.TrainContext, "evaluate_if_due", original)
+
+
+# A real `kill -9` at a chosen moment of a run started through the CLI: this script runs
+# `harness.cli.main()` (the entry point users call) after importing the test plugins and, when
+# HARNESS_TEST_KILL is set, makes the process SIGKILL itself there:
+#   "evaluation:N"  right after the N-th evaluation of the run has written its row (before the
+#                   checkpoint that follows it), so the resume must cut the records back;
+#   "checkpoint:S"  right after a checkpoint at online env step S has been written.
+# No polling: the kill lands at the same point however loaded the machine is.
+KILLABLE_CLI = """
+import os, signal, sys
+import tests.toy_task
+from harness import method_api
+
+where, _, at = os.environ.get("HARNESS_TEST_KILL", "").partition(":")
+if where == "evaluation":
+    evaluate_if_due, done = method_api.TrainContext.evaluate_if_due, []
+
+    def evaluate_then_die(self, policy):
+        row = evaluate_if_due(self, policy)
+        done.extend([row] if row is not None else [])
+        if len(done) == int(at):
+            os.kill(os.getpid(), signal.SIGKILL)
+        return row
+
+    method_api.TrainContext.evaluate_if_due = evaluate_then_die
+elif where == "checkpoint":
+    save_checkpoint = method_api.TrainContext.save_checkpoint
+
+    def save_then_die(self, state):
+        save_checkpoint(self, state)
+        if self.env_steps == int(at):
+            os.kill(os.getpid(), signal.SIGKILL)
+
+    method_api.TrainContext.save_checkpoint = save_then_die
+from harness.cli import main
+
+sys.argv = ["harness", *sys.argv[1:]]
+main()
+"""
+
+
+def killable_harness(*args: str, kill: str = "", env: dict | None = None, cwd=None):
+    """`harness ARGS` in a subprocess with the test plugins imported (the toy task, also in pool
+    workers), SIGKILLed at `kill` (see KILLABLE_CLI; "" runs to the end)."""
+    from tests.cli_helpers import harness
+
+    return harness(*args, script=KILLABLE_CLI, env={"HARNESS_IMPORTS": "tests.toy_task", "HARNESS_TEST_KILL": kill} | (env or {}), cwd=cwd)
+
+
+def signal_a_worker_mid_trial(study, procs, sig: int, timeout: float = 180):
+    """Send `sig` to whichever sweep worker of `procs` is first seen running a trial, while it is
+    still inside that trial (it is stopped with SIGSTOP, its trial checked to be still RUNNING,
+    then signalled and continued), and return it. Neither worker has to get work first and the
+    signal cannot land between two trials, however loaded the machine is."""
+    import os
+    import signal
+    import time
+
+    from optuna.trial import TrialState
+
+    def running_on(pid):
+        return any(t.state == TrialState.RUNNING and (t.user_attrs.get("worker") or {}).get("pid") == pid for t in study.get_trials(deepcopy=False))
+
+    deadline = time.monotonic() + timeout
+    while True:
+        for proc in procs:
+            if proc.poll() is None and running_on(proc.pid):
+                os.kill(proc.pid, signal.SIGSTOP)
+                inside = proc.poll() is None and running_on(proc.pid)
+                if inside:
+                    os.kill(proc.pid, sig)
+                os.kill(proc.pid, signal.SIGCONT)
+                if inside:
+                    return proc
+        for proc in procs:
+            assert proc.poll() in (None, 0), proc.communicate()
+        assert time.monotonic() < deadline, "no worker was seen running a trial"
+        time.sleep(0.1)

@@ -3,11 +3,6 @@ protocol: in-process crash/resume on the toy task (exact records), and end to en
 CLI on robosuite's lift with a kill -9 mid-run."""
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pandas as pd
@@ -16,8 +11,8 @@ import pytest
 from harness.runner import run_one
 from harness.spec import RunSpec
 from harness.store import PARTIAL, RunStore
-from tests.cli_helpers import ROOT, harness
-from tests.crash_helpers import killed_after_evaluation
+from tests.cli_helpers import harness
+from tests.crash_helpers import killable_harness, killed_after_evaluation
 
 ONE_THREAD = {"HARNESS_TORCH_THREADS": "1"}
 
@@ -130,20 +125,11 @@ def lift_data(tmp_path_factory):
 def test_cli_run_kill_9_and_resume_on_lift(method, lift_data, tmp_path):
     results = tmp_path / "results"
     folder = results / "smoke" / "lift" / method / "default" / "seed0"
-    env = os.environ | {"HARNESS_QUIET": "1", "HARNESS_CHECKPOINT_EVERY_S": "0", "PYTHONPATH": str(ROOT)} | ONE_THREAD
-    cmd = [sys.executable, "-m", "harness.cli", *_lift_args(method, results, lift_data)]
-    proc = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
-    deadline = time.monotonic() + 180
-    # kill once online training has checkpointed at an episode boundary (env step 40)
-    while time.monotonic() < deadline:
-        assert proc.poll() is None, "run ended before it could be killed: " + proc.stderr.read().decode()[-2000:]
-        if any(folder.glob("checkpoints/sb3_model-*-40-*.zip")) and (folder / "checkpoints" / "last.pt").exists():
-            bundle_steps = RunStore(results).folder(RunSpec(method, "lift", 0, "smoke")).load_checkpoint()["harness"]["env_steps"]
-            if bundle_steps == 40:
-                break
-        time.sleep(0.05)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    # killed right after online training checkpointed at an episode boundary (env step 40)
+    killed = killable_harness(*_lift_args(method, results, lift_data), kill="checkpoint:40", env={"HARNESS_CHECKPOINT_EVERY_S": "0"} | ONE_THREAD)
+    assert killed.returncode == -9, killed.stderr[-2000:]
+    assert RunStore(results).folder(RunSpec(method, "lift", 0, "smoke")).load_checkpoint()["harness"]["env_steps"] == 40
+    assert any(folder.glob("checkpoints/sb3_model-*-40-*.zip"))
     assert not (folder / "summary.json").exists()
     resumed = harness(*_lift_args(method, results, lift_data), env=ONE_THREAD)
     assert resumed.returncode == 0, resumed.stderr + resumed.stdout
@@ -153,7 +139,7 @@ def test_cli_run_kill_9_and_resume_on_lift(method, lift_data, tmp_path):
     assert list(evals["env_steps"]) == [0, 40, 80] and evals["length"].eq(40).all()
     assert list(evals["phase"]) == ["offline", "online", "online"]
     summary = json.loads((folder / "summary.json").read_text())
-    assert 0.0 <= summary["final_success_once"] <= 1.0 and summary["env_steps"] == 80
+    assert summary["final_success_once"] == evals["success_once"].iloc[-1] and summary["env_steps"] == 80
     train = pd.read_csv(folder / "train.csv")
     assert list(train["phase"]) == ["offline", "offline", "online", "online"]
     if method == "sac":  # a finished run is skipped (one method is enough: the store is shared)

@@ -77,6 +77,20 @@ def test_report_is_byte_identical_when_run_again(results, built):
     assert _digest(out) == before  # tables, results.csv, index.md, PNG and PDF alike
 
 
+def test_two_report_processes_with_different_hash_seeds_write_identical_bytes(results, built, tmp_path):
+    """ "Reports are pure functions of run records" across processes too: nothing may depend on
+    Python's per-process string hashing (PYTHONHASHSEED), e.g. a bootstrap seed taken from hash()."""
+    from tests.cli_helpers import harness
+
+    outs = [tmp_path / f"reports{seed}" for seed in (1, 2)]
+    for seed, out in zip((1, 2), outs, strict=True):
+        proc = harness("report", "--reps", REPS, "--results", str(results), "--out", str(out), "--compare-paper", env={"PYTHONHASHSEED": str(seed)}, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr + proc.stdout
+    first = _digest(outs[0])
+    assert len(first) > 10 and _digest(outs[1]) == first
+    assert first == _digest(built)  # and the same as the in-process report
+
+
 def test_index_lists_runs_commits_and_embeds_every_table_and_figure(built):
     index = (built / "index.md").read_text()
     assert "- **budget**: `quick`" in index
