@@ -83,7 +83,7 @@ def test_refresh_writes_a_row_with_the_documented_columns_and_selects_k_windows(
     from methods.selection.joint_kernel import median_bandwidth
 
     sigma = median_bandwidth(signals.z, max_points=cfg["median_max_points"], rng=np.random.default_rng(0))
-    assert row["sigma"] > 0 and sigma > 0
+    assert sigma > 0 and row["sigma"] == pytest.approx(sigma)  # the pool (40) is under median_max_points: the exact median
     expected = greedy_kdpp_map(signals.z, signals.quality, 4, row["sigma"], cfg["lam"]).indices
     np.testing.assert_array_equal(selected, expected)
     # debiased mixed replay: ⌊ηB⌋ = 7 windows from Y first, weights from debiased_weights

@@ -78,16 +78,19 @@ def test_quality_weights_that_do_not_sum_to_one_fail_at_the_start(tmp_path):
         run_one(spec, tmp_path / "r", tmp_path / "d", device="cpu", show_progress=False)
 
 
+IN_CI = os.environ.get("CI") == "true"
+
+
 def _lift_registered() -> bool:
     try:
         from harness.registry import task_names
 
         return "lift" in task_names()
-    except Exception:  # noqa: BLE001 - tasks not importable yet
+    except Exception:  # noqa: BLE001 - robosuite not importable here
         return False
 
 
-@pytest.mark.skipif(not _lift_registered(), reason="the robosuite task `lift` is not registered yet")
+@pytest.mark.skipif(not IN_CI and not _lift_registered(), reason="the robosuite task `lift` cannot run here (in CI this test fails instead)")
 def test_cli_runs_every_dt_method_on_lift_with_the_smoke_budget(tmp_path):
     root = Path(__file__).resolve().parent.parent
     env = dict(os.environ, HARNESS_QUIET="1", HARNESS_TORCH_THREADS="1", PYTHONPATH=str(root))
@@ -98,5 +101,5 @@ def test_cli_runs_every_dt_method_on_lift_with_the_smoke_budget(tmp_path):
     for method in DT_METHODS:
         folder = tmp_path / "results" / "smoke" / "lift" / method / "default" / "seed0"
         assert json.loads((folder / "status.json").read_text())["state"] == "done", method
-        assert len(pd.read_csv(folder / "eval.csv")) >= 2
+        assert list(pd.read_csv(folder / "eval.csv")["env_steps"]) == [0, 40, 80], method
         assert set(pd.read_csv(folder / "selection.csv")["sampler"]) == {SAMPLER_OF[method]}

@@ -51,7 +51,10 @@ def _latex_table(tex: str, label: str) -> tuple[list[str], dict[str, list[tuple[
 def test_paper_values_equal_the_papers_latex():
     source = next((p for p in CANDIDATES if p.exists()), None)
     if source is None:
-        pytest.skip("the paper's LaTeX source is not here (set HARNESS_PAPER_TEX to check against it)")
+        message = f"the paper's LaTeX source is not here (looked for {', '.join(map(str, CANDIDATES))}; set HARNESS_PAPER_TEX to check against it)"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message)  # CI must check the values against the paper, not skip
+        pytest.skip(message)
     tex = source.read_text()
     values = load_paper_values(DEFAULT_FILE)
     checked = 0

@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import optuna
@@ -16,6 +15,7 @@ from optuna.trial import TrialState
 
 from harness.sweep.cli import build_config, run_sweep
 from harness.sweep.study import open_storage, prepare_study
+from tests.crash_helpers import signal_a_worker_mid_trial
 from tests.postgres_server import PostgresServer, PostgresUnavailable
 
 REPO = Path(__file__).resolve().parents[1]
@@ -72,7 +72,7 @@ def test_two_workers_end_with_exactly_the_requested_trials(tmp_path, data_dir, p
     assert c[TrialState.COMPLETE] + c[TrialState.PRUNED] == 5
     assert len(study.get_trials(deepcopy=False)) == 5  # nothing lost, nothing extra
     by_worker = [t.user_attrs["worker"]["index"] for t in study.get_trials(deepcopy=False)]
-    assert sorted(set(by_worker)) == [0, 1]  # both workers took slots
+    assert set(by_worker) <= {0, 1}  # the workers' trials (one may have taken them all: only the total is fixed)
     assert len({t.number for t in study.trials}) == 5
     # a second launch of the same command adds nothing
     _, again = prepare_study(config)
@@ -82,13 +82,9 @@ def test_two_workers_end_with_exactly_the_requested_trials(tmp_path, data_dir, p
 def test_a_worker_killed_mid_trial_leaves_the_study_resumable(tmp_path, data_dir, postgres_url):
     config = make_config(tmp_path, data_dir, postgres_url, "pg-kill", 4)
     study, _ = prepare_study(config)
-    victim, survivor = start_workers(config, 2)
-    deadline = time.monotonic() + 120
-    while not any(t.state == TrialState.RUNNING and (t.user_attrs.get("worker") or {}).get("pid") == victim.pid for t in study.get_trials(deepcopy=False)):
-        assert victim.poll() is None, victim.communicate()
-        assert time.monotonic() < deadline
-        time.sleep(0.2)
-    victim.send_signal(signal.SIGKILL)
+    procs = start_workers(config, 2)
+    victim = signal_a_worker_mid_trial(study, procs, signal.SIGKILL)  # whichever is first seen mid-trial
+    survivor = next(p for p in procs if p is not victim)
     victim.wait(30)
     assert survivor.wait(180) == 0, survivor.communicate()
     c = counts(study)

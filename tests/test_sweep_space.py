@@ -58,12 +58,6 @@ def test_e2dt_space_covers_the_paper_claims():
 
 
 def test_e2dt_space_resolves_against_the_e2dt_config():
-    from harness.method_config import default_config
-
-    try:
-        default_config("e2dt")
-    except UserError:
-        pytest.skip("methods/configs/e2dt.yaml is not there yet")
     for budget in ("smoke", "quick", "paper"):
         space = load_space(SWEEPS / "e2dt_sensitivity.yaml", "e2dt", "nut_assembly", budget)
         k_default = space.defaults["K"]
@@ -71,8 +65,8 @@ def test_e2dt_space_resolves_against_the_e2dt_config():
         assert (space.params["K"].low, space.params["K"].high) == (max(1, round(0.5 * k_default)), max(1, round(1.5 * k_default)))
         assert one_at_a_time_points(space)[0].params == space.defaults
     paper = load_space(SWEEPS / "e2dt_sensitivity.yaml", "e2dt", "nut_assembly", "paper")
-    if paper.defaults["K"] == 10000:  # the paper's midpoint: K in [5k, 15k]
-        assert paper.params["K"].grid == (5000, 10000, 15000)
+    assert paper.defaults["K"] == 10000  # the paper's midpoint: K in [5k, 15k]
+    assert paper.params["K"].grid == (5000, 10000, 15000)
 
 
 def test_scale_by_turns_fractions_into_budget_ints(monkeypatch):

@@ -21,6 +21,7 @@ from harness.errors import UserError
 from harness.sweep.cli import build_config, run_sweep, sweep_command
 from harness.sweep.objective import TrialObjective, TrialSettings
 from harness.sweep.study import claim_trial, open_storage, prepare_study, redact
+from tests.crash_helpers import signal_a_worker_mid_trial
 
 
 @pytest.fixture(autouse=True)
@@ -80,14 +81,11 @@ def test_two_workers_fill_exactly_the_cap_and_an_interrupted_worker_puts_its_slo
     assert report.enqueued == 4 and states(study)[TrialState.WAITING] == 4
     config.env = {"HARNESS_QUIET": "1", "HARNESS_TORCH_THREADS": "1"}
     procs = start_workers(config.write(), 2)
-
-    def running_on(pid):
-        return any(t.state == TrialState.RUNNING and (t.user_attrs.get("worker") or {}).get("pid") == pid for t in study.get_trials(deepcopy=False))
-
-    wait_for(lambda: running_on(procs[0].pid), procs=procs)
-    procs[0].send_signal(signal.SIGTERM)  # a stopped worker: its trial's slot goes back to the queue
-    assert procs[0].wait(60) == 130, procs[0].communicate()
-    assert procs[1].wait(120) == 0, procs[1].communicate()
+    # a stopped worker (whichever is first seen mid-trial): its trial's slot goes back to the queue
+    victim = signal_a_worker_mid_trial(study, procs, signal.SIGTERM)
+    assert victim.wait(60) == 130, victim.communicate()
+    for other in procs:
+        assert other is victim or other.wait(180) == 0, other.communicate()
     interrupted = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.FAIL]
     assert len(interrupted) == 1 and "interrupted" in interrupted[0].user_attrs
     assert states(study)[TrialState.RUNNING] == 0
