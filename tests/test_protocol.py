@@ -29,7 +29,7 @@ from harness.task_api import Task
 
 SMOKE = get_budget("smoke")  # 80 online env steps, evaluations at 0, 40, 80 with 2 episodes, horizon 40
 SUCCESS_STEPS = range(5, 10)  # the scripted env reports success at these steps only (never at the end)
-EVENTS: list[tuple] = []  # ("make", env) / ("reset", env, seed) / ("train", ctx: the run's TrainContext was made), in order
+EVENTS: list[tuple] = []  # ("reset", env, seed) and ("train", ctx: the run's TrainContext was made), in order
 
 
 class ScriptedEnv(gym.Env):
@@ -41,7 +41,6 @@ class ScriptedEnv(gym.Env):
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (2,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.t = 0
-        EVENTS.append(("make", self))
 
     def get_state(self) -> np.ndarray:
         return np.array([self.t], dtype=np.float64)
