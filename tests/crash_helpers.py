@@ -86,26 +86,38 @@ def killable_harness(*args: str, kill: str = "", env: dict | None = None, cwd=No
     return harness(*args, script=KILLABLE_CLI, env={"HARNESS_IMPORTS": "tests.toy_task", "HARNESS_TEST_KILL": kill} | (env or {}), cwd=cwd)
 
 
-def signal_a_worker_mid_trial(study, procs, sig: int, timeout: float = 180):
-    """Send `sig` to whichever sweep worker of `procs` is first seen running a trial, while it is
-    still inside that trial (it is stopped with SIGSTOP, its trial checked to be still RUNNING,
-    then signalled and continued), and return it. Neither worker has to get work first and the
-    signal cannot land between two trials, however loaded the machine is."""
+def signal_a_worker_mid_trial(study, procs, sig: int, results, timeout: float = 180):
+    """Send `sig` to whichever sweep worker of `procs` is first seen inside one of its trial's
+    runs, and return it. "Inside" is checked with the worker stopped (SIGSTOP): its trial is
+    RUNNING and a run folder under `results` is `running` with its pid, so the signal lands in
+    the run (training), not between two trials nor in the middle of a write to the study's
+    storage; then it is continued (SIGCONT). Neither worker has to get work first."""
+    import json
     import os
     import signal
     import time
+    from pathlib import Path
 
     from optuna.trial import TrialState
 
-    def running_on(pid):
-        return any(t.state == TrialState.RUNNING and (t.user_attrs.get("worker") or {}).get("pid") == pid for t in study.get_trials(deepcopy=False))
+    def inside_a_run(pid):
+        if not any(t.state == TrialState.RUNNING and (t.user_attrs.get("worker") or {}).get("pid") == pid for t in study.get_trials(deepcopy=False)):
+            return False
+        for path in Path(results).rglob("status.json"):
+            try:
+                status = json.loads(path.read_text())
+            except (OSError, ValueError):
+                continue
+            if status.get("state") == "running" and status.get("pid") == pid:
+                return True
+        return False
 
     deadline = time.monotonic() + timeout
     while True:
         for proc in procs:
-            if proc.poll() is None and running_on(proc.pid):
+            if proc.poll() is None and inside_a_run(proc.pid):
                 os.kill(proc.pid, signal.SIGSTOP)
-                inside = proc.poll() is None and running_on(proc.pid)
+                inside = proc.poll() is None and inside_a_run(proc.pid)
                 if inside:
                     os.kill(proc.pid, sig)
                 os.kill(proc.pid, signal.SIGCONT)
@@ -113,5 +125,5 @@ def signal_a_worker_mid_trial(study, procs, sig: int, timeout: float = 180):
                     return proc
         for proc in procs:
             assert proc.poll() in (None, 0), proc.communicate()
-        assert time.monotonic() < deadline, "no worker was seen running a trial"
+        assert time.monotonic() < deadline, "no worker was seen inside a trial's run"
         time.sleep(0.1)

@@ -83,7 +83,7 @@ def test_a_worker_killed_mid_trial_leaves_the_study_resumable(tmp_path, data_dir
     config = make_config(tmp_path, data_dir, postgres_url, "pg-kill", 4)
     study, _ = prepare_study(config)
     procs = start_workers(config, 2)
-    victim = signal_a_worker_mid_trial(study, procs, signal.SIGKILL)  # whichever is first seen mid-trial
+    victim = signal_a_worker_mid_trial(study, procs, signal.SIGKILL, config.results)  # whichever is first seen mid-trial
     survivor = next(p for p in procs if p is not victim)
     victim.wait(30)
     assert survivor.wait(180) == 0, survivor.communicate()

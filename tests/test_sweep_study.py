@@ -82,7 +82,7 @@ def test_two_workers_fill_exactly_the_cap_and_an_interrupted_worker_puts_its_slo
     config.env = {"HARNESS_QUIET": "1", "HARNESS_TORCH_THREADS": "1"}
     procs = start_workers(config.write(), 2)
     # a stopped worker (whichever is first seen mid-trial): its trial's slot goes back to the queue
-    victim = signal_a_worker_mid_trial(study, procs, signal.SIGTERM)
+    victim = signal_a_worker_mid_trial(study, procs, signal.SIGTERM, config.results)
     assert victim.wait(60) == 130, victim.communicate()
     for other in procs:
         assert other is victim or other.wait(180) == 0, other.communicate()
