@@ -3,21 +3,25 @@ task's scripted expert under the budget's quality mix, cached, and reused by eve
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from harness.atomic_files import remove_stale_temporaries
 from harness.budget import Budget
 from harness.dataset import OfflineDataset
 from harness.errors import UserError
 from harness.progress import progress_bar
 from harness.quality_levels import EARLY_STOP_VERSION, NOISE_SIGMA, Corruptor, allocate_levels
-from harness.robomimic_hdf5 import read_dataset, write_dataset
+from harness.robomimic_hdf5 import checksum_path, read_dataset, recorded_checksum, write_dataset
 from harness.task_api import Task
 
 DATASET_RESET_SEED_BASE = 10_000_000  # dataset episode i of dataset seed d resets with base + 100000 d + i
@@ -98,11 +102,44 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
     return write_dataset(path, episodes, obs_keys, env_args)
 
 
+def has_valid_checksum(path: Path) -> bool:
+    """The data file is there with a usable checksum file beside it (what `write_dataset` leaves)."""
+    try:
+        return path.is_file() and recorded_checksum(path) is not None
+    except UserError:
+        return False
+
+
+@contextmanager
+def logs_lock(path: Path) -> Iterator[bool]:
+    """Held by whoever makes the logs at `path` (`<name>.lock` beside it), so two runs that need
+    the same logs make them once. Yields False, holding nothing, when the folder cannot be
+    written (a read-only shared cache can still be read)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle = path.with_name(path.name + ".lock").open("a")
+    except OSError:
+        yield False
+        return
+    with handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield True
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def load_or_make_logs(task: Task, spec: LogsSpec, data_dir: Path | None = None, force: bool = False) -> OfflineDataset:
-    """The cached logs for `spec`, generated first (with progress) if absent or if `force`."""
+    """The cached logs for `spec`, generated first (with progress) if absent, if their checksum
+    is missing or damaged (a writer killed before it finished; the logs are deterministic, so
+    they are made again rather than used unchecked), or if `force`."""
     path = spec.path(data_dir or default_data_dir())
-    if force or not path.exists():
-        generate_logs(task, spec, path)
+    with logs_lock(path) as locked:
+        if locked:
+            remove_stale_temporaries(path)
+            remove_stale_temporaries(checksum_path(path))
+        if force or not has_valid_checksum(path):
+            generate_logs(task, spec, path)
     return read_dataset(path)
 
 

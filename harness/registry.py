@@ -62,6 +62,9 @@ def discover() -> None:
     _discovered = True
     for package in ("methods", "tasks", "benchmarks"):
         importlib.import_module(package)
+    from harness.launch.job_file import default_imports, import_modules
+
+    import_modules(default_imports())  # plugins ($HARNESS_IMPORTS), as every worker imports them
 
 
 def method_names() -> list[str]:

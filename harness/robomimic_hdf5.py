@@ -1,5 +1,9 @@
 """Offline logs in robomimic's HDF5 layout, with a sha256 checksum beside the file.
 
+The checksum file (`<name>.hdf5.sha256`, `sha256sum` format) is written, atomically, before the
+data file is renamed into place, so the data never appears without its checksum (a kill in
+between leaves a checksum without data: the logs are simply made again).
+
     data/                       attrs: env_args (JSON), total (transitions), harness_obs_keys (JSON)
       demo_<i>/                 attrs: num_samples, quality, reset_seed
         obs/<key>               [T, dim] per observation key (robomimic low-dim keys)
@@ -18,12 +22,13 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from harness.atomic_files import temporary_sibling
+from harness.atomic_files import temporary_sibling, write_text_atomic
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 
@@ -40,6 +45,22 @@ def file_sha256(path: Path) -> str:
 
 def checksum_path(path: Path) -> Path:
     return path.with_name(path.name + ".sha256")
+
+
+def recorded_checksum(path: Path) -> str | None:
+    """The sha256 recorded beside `path`; None when there is no checksum file. A checksum file
+    that holds no sha256 (empty, truncated, garbage) is a UserError naming it."""
+    where = checksum_path(path)
+    try:
+        text = where.read_bytes().decode("ascii", errors="replace")
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise UserError(f"dataset checksum {where} is unreadable ({exc.strerror}): delete it and the dataset, then rerun") from None
+    match = re.match(r"\s*([0-9a-f]{64})\b", text)
+    if match is None:
+        raise UserError(f"dataset checksum {where} holds no sha256 (empty or damaged): delete it and {path.name}, then rerun (or run harness data --force)")
+    return match.group(1)
 
 
 def write_dataset(
@@ -89,11 +110,11 @@ def write_dataset(
             for level, names in masks.items():
                 mask.create_dataset(level, data=np.array(names, dtype="S"))
         digest = file_sha256(tmp)
+        write_text_atomic(checksum_path(path), f"{digest}  {path.name}\n")  # first: the data never appears without it
         tmp.replace(path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    checksum_path(path).write_text(f"{digest}  {path.name}\n")
     return digest
 
 
@@ -102,14 +123,15 @@ def _demo_order(names: list[str]) -> list[str]:
 
 
 def read_dataset(path: Path, obs_keys: list[str] | None = None, verify: bool = True) -> OfflineDataset:
-    """Load (and by default verify against its .sha256 file). Any damage -> one-line UserError."""
+    """Load (and by default verify against its .sha256 file; a file without one, e.g. a user's
+    robomimic dataset, gets its sha256 computed and recorded). Any damage -> one-line UserError."""
     if not path.exists():
         raise UserError(f"dataset {path} does not exist (make it with: harness data --task <task>)")
     digest = ""
-    if verify and checksum_path(path).exists():
-        expected = checksum_path(path).read_text().split()[0]
+    if verify:
+        expected = recorded_checksum(path)
         digest = file_sha256(path)
-        if digest != expected:
+        if expected is not None and digest != expected:
             raise UserError(f"dataset {path} is corrupt (sha256 {digest[:12]}… != recorded {expected[:12]}…): delete it and rerun, or run harness data --force")
     try:
         with h5py.File(path, "r") as f:

@@ -29,6 +29,7 @@ from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs, 
 from harness.progress import progress_bar
 from harness.registry import get_method, get_task
 from harness.rng_state import seed_everything
+from harness.simulator_log import route_mujoco_log
 from harness.spec import RunSpec
 from harness.store import DONE, PARTIAL, RUNNING, RunFolder, RunStore
 from harness.task_api import Task
@@ -118,9 +119,15 @@ def run_one(
     dataset = load_run_dataset(task, budget, data_dir, dataset_path)
     task_info = TaskInfo(task.name, task.suite, tuple(task.stage_names), horizon, dataset.obs_dim, dataset.act_dim, task.image_shape)
 
-    # --- the run
+    # --- the run: the state read before (to skip a finished run without loading its dataset) is
+    # only a hint; the lock is taken first and the state read again under it, so a process that
+    # finished this run in between is not entered a second time
     with folder.lock():
+        state = folder.state(lock_held=True)
+        if state == DONE:
+            return RunOutcome(spec, "skipped", folder.path, folder.read_json(folder.summary_file), "already done")
         resuming = _open_run_folder(folder, state, spec, config, budget, horizon, dataset, device, command)
+        route_mujoco_log(folder.path)
         seed_everything(spec.seed)
         torch.set_num_threads(int(os.environ.get("HARNESS_TORCH_THREADS", "1")))
         with progress_bar() as progress:

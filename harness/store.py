@@ -68,21 +68,32 @@ class RunFolder:
 
     # state
     def read_json(self, path: Path) -> dict[str, Any] | None:
+        """The JSON object in `path`; None when it is missing or damaged (not UTF-8, not JSON,
+        not an object): callers treat a damaged record as absent and rebuild it where they can."""
         try:
-            return json.loads(path.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
+            data = json.loads(path.read_text())
+        except (FileNotFoundError, NotADirectoryError, UnicodeDecodeError, ValueError):
             return None
+        return data if isinstance(data, dict) else None
+
+    def damaged(self, path: Path) -> bool:
+        """The file is there but `read_json` cannot use it."""
+        return path.is_file() and self.read_json(path) is None
 
     def status(self) -> dict[str, Any]:
         return self.read_json(self.status_file) or {}
 
-    def state(self) -> str:
-        """new (nothing there), done (summary written), running (locked by a live process), partial."""
+    def state(self, lock_held: bool = False) -> str:
+        """new (nothing there), done (summary written), running (locked by a live process), partial.
+
+        A damaged status.json reads as partial: the run resumes from its checkpoint (or starts
+        over without one), which rebuilds every record. `lock_held`: this process holds the
+        lock (inside `lock()`), so the state read is final."""
         if not self.spec_file.exists():
             return NEW
         if self.status().get("state") == "done" and self.summary_file.exists():
             return DONE
-        if self.is_locked():
+        if not lock_held and self.is_locked():
             return RUNNING
         return PARTIAL
 
@@ -101,6 +112,8 @@ class RunFolder:
     # locking
     @contextmanager
     def lock(self) -> Iterator[None]:
+        """Held while a process writes this folder. On taking it, the temporaries a killed
+        writer left (`.<name>.*.tmp` here and in checkpoints/) are removed: only the holder writes."""
         self.path.mkdir(parents=True, exist_ok=True)
         handle = (self.path / "run.lock").open("a")
         try:
@@ -109,10 +122,20 @@ class RunFolder:
             handle.close()
             raise UserError(f"run {self.path} is being run by another process (run.lock is held)") from None
         try:
+            self.remove_stale_temporaries()
             yield
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
             handle.close()
+
+    def remove_stale_temporaries(self) -> list[Path]:
+        removed = []
+        for directory in (self.path, self.checkpoint_dir):
+            if directory.is_dir():
+                removed += [tmp for tmp in directory.glob(".*.tmp") if tmp.is_file()]
+        for tmp in removed:
+            tmp.unlink(missing_ok=True)
+        return removed
 
     def is_locked(self) -> bool:
         lock_path = self.path / "run.lock"

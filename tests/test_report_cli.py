@@ -193,3 +193,21 @@ def test_report_over_real_smoke_runs_end_to_end(tmp_path):
     assert f"| `{task}` | 2 (seeds 0,1) |" in index
     commit_line = next(line for line in index.splitlines() if line.startswith("- **harness commit(s)**"))
     assert all(f"`{c}`" in commit_line for c in commits)  # (a commit may land between the two runs)
+
+
+def test_every_folder_left_out_is_listed_with_why(tmp_path):
+    """Item 11 (issue 13): a finished run whose spec.json is garbage, and an unfinished run,
+    are named on the command's output with the reason, not silently left out."""
+    root = tmp_path / "results"
+    for seed in (0, 1):
+        write_run(root, "dt", "lift", seed, (0.1, 0.2, 0.3))
+    garbage = write_run(root, "dt", "lift", 2, (0.1, 0.2, 0.3))
+    garbage.spec_file.write_bytes(b"\x89garbage\xff")
+    partial = write_run(root, "dt", "lift", 3, (0.1, 0.2, 0.3), state="running")
+    result = _report("--results", str(root), "--out", str(tmp_path / "out"))
+    assert result.exit_code == 0, result.output
+    lines = [line for line in result.output.splitlines() if line.startswith("skipped ")]
+    assert lines == [
+        f"skipped {garbage.path}: spec.json is damaged (not a JSON object): delete the folder and run it again",
+        f"skipped {partial.path}: not finished (partial, status running)",
+    ], result.output

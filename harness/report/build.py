@@ -180,7 +180,7 @@ def build_report(opts: ReportOptions) -> Report:
     if records.runs.empty:
         raise UserError("no finished runs match --tasks and --methods together")
     budget = str(records.runs["budget"].iloc[0])
-    report = Report()
+    report = Report(skipped=records.skipped + records.unfinished)
     main = main_rows(records.runs, opts.variants)
     main_evals = records.evals[records.evals["run_id"].isin(set(main["run_id"]))].copy()
     main_evals["method"] = main_evals["run_id"].map(dict(zip(main["run_id"], main["method"], strict=True)))

@@ -43,6 +43,9 @@ def report_command(
         variants=variants,
     )
     report = write_report(opts)
+    console = Console()
+    for line in report.skipped:
+        console.print(f"skipped {opts.results / line}", soft_wrap=True, highlight=False, markup=False)
     tables = sum(1 for f in report.files if f.startswith("tables/") and f.endswith(".md"))
     figures = sum(1 for f in report.files if f.startswith("figures/") and f.endswith(".png"))
-    Console().print(f"report: {tables} table(s), {figures} figure(s), {len(report.rows)} numbers in {out / 'results.csv'}; read {out / 'index.md'} first")
+    console.print(f"report: {tables} table(s), {figures} figure(s), {len(report.rows)} numbers in {out / 'results.csv'}; read {out / 'index.md'} first")

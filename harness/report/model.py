@@ -45,6 +45,7 @@ class Report:
     entries: list[Entry] = field(default_factory=list)
     rows: list[dict[str, object]] = field(default_factory=list)  # results.csv
     notes: list[str] = field(default_factory=list)  # index-level sentences (what was skipped and why)
+    skipped: list[str] = field(default_factory=list)  # "folder: why" for every run folder left out (printed by the CLI)
 
     def result(self, item: str, task: str, method: str, metric: str, est: Estimate | None = None, *, value: float | None = None, n: int | None = None, versus: str = "", x: float | str = "") -> None:
         if est is not None:

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from harness.errors import UserError
-from harness.store import RunFolder, RunStore
+from harness.store import DONE, RunFolder, RunStore
 
 RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows"]
 EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once"]
@@ -39,11 +39,12 @@ class Records:
     evals: pd.DataFrame
     configs: dict[str, dict[str, Any]]  # run_id -> resolved config (config.json "config")
     skipped: list[str] = field(default_factory=list)  # "run_id: why" for unreadable records
+    unfinished: list[str] = field(default_factory=list)  # "run_id: state" for folders not (yet) finished
 
     def select(self, mask: pd.Series) -> Records:
         runs = self.runs[mask].reset_index(drop=True)
         evals = self.evals[self.evals["run_id"].isin(set(runs["run_id"]))].reset_index(drop=True)
-        return Records(runs, evals, {k: v for k, v in self.configs.items() if k in set(runs["run_id"])}, list(self.skipped))
+        return Records(runs, evals, {k: v for k, v in self.configs.items() if k in set(runs["run_id"])}, list(self.skipped), list(self.unfinished))
 
 
 def selection_diagnostics(path: Path) -> tuple[float, float, int]:
@@ -68,8 +69,9 @@ def selection_diagnostics(path: Path) -> tuple[float, float, int]:
 def _load_one(folder: RunFolder) -> tuple[dict[str, Any], pd.DataFrame, dict[str, Any]]:
     spec = folder.read_json(folder.spec_file)
     summary = folder.read_json(folder.summary_file)
-    if spec is None or summary is None:
-        raise ValueError("spec.json or summary.json is unreadable")
+    for name, data in (("spec.json", spec), ("summary.json", summary)):
+        if data is None:
+            raise ValueError(f"{name} is damaged (not a JSON object): delete the folder and run it again")
     if "final_success_once" not in summary:
         raise ValueError("summary.json has no final_success_once")
     status = folder.status()
@@ -104,10 +106,23 @@ def _load_one(folder: RunFolder) -> tuple[dict[str, Any], pd.DataFrame, dict[str
     return run, evals[EVAL_COLUMNS], config
 
 
+def unfinished_reason(folder: RunFolder, state: str) -> str:
+    status = folder.status()
+    if folder.damaged(folder.status_file):
+        return "not finished: status.json is damaged (harness run resumes it)"
+    why = f"not finished ({state}" + (f", status {status['state']}" if status.get("state") and status.get("state") != state else "") + ")"
+    return why + (f": {status['reason']}" if status.get("reason") else "")
+
+
 def load_records(results: Path) -> Records:
-    """Every finished run under `results`, in sorted run-id order."""
-    runs, evals, configs, skipped = [], [], {}, []
-    for folder in RunStore(results).finished():
+    """Every finished run under `results`, in sorted run-id order; every other folder holding a
+    spec.json is listed in `skipped` (finished but unreadable) or `unfinished`, with why."""
+    runs, evals, configs, skipped, unfinished = [], [], {}, [], []
+    for folder in RunStore(results).iter_folders():
+        state = folder.state()
+        if state != DONE:
+            unfinished.append(f"{folder.path.relative_to(results)}: {unfinished_reason(folder, state)}")
+            continue
         try:
             run, run_evals, config = _load_one(folder)
         except (ValueError, KeyError, TypeError, pd.errors.ParserError) as exc:
@@ -119,7 +134,7 @@ def load_records(results: Path) -> Records:
     run_frame = pd.DataFrame(runs, columns=RUN_COLUMNS).sort_values("run_id", kind="stable").reset_index(drop=True)
     eval_frame = pd.concat(evals, ignore_index=True) if evals else pd.DataFrame(columns=EVAL_COLUMNS)
     eval_frame = eval_frame.sort_values(["run_id", "env_steps"], kind="stable").reset_index(drop=True)
-    return Records(run_frame, eval_frame, configs, sorted(skipped))
+    return Records(run_frame, eval_frame, configs, sorted(skipped), sorted(unfinished))
 
 
 def split_names(text: str | None) -> list[str] | None:
