@@ -4,11 +4,16 @@ tested separately and end to end."""
 
 from __future__ import annotations
 
+import os
+import time
+
 import gymnasium as gym
 import numpy as np
 
 from harness.registry import register_task
 from harness.task_api import Task
+
+STEP_SLEEP_S = float(os.environ.get("TOY_STEP_SLEEP_S", "0"))
 
 
 class PointReachEnv(gym.Env):
@@ -41,6 +46,8 @@ class PointReachEnv(gym.Env):
         return self._obs(), self._info()
 
     def step(self, action):
+        if STEP_SLEEP_S:
+            time.sleep(STEP_SLEEP_S)  # $TOY_STEP_SLEEP_S: a slow run, for tests that kill a worker mid-run
         self.pos = self.pos + 0.1 * np.clip(action, -1, 1)
         self.t += 1
         info = self._info()

@@ -156,7 +156,7 @@ def run_sweep(
     from harness.launch.outcomes import job_progress
     from harness.sweep import launchers as where
     from harness.sweep.outputs import export_study
-    from harness.sweep.study import FINISHED_STATES, open_storage, prepare_study, redact
+    from harness.sweep.study import FINISHED_STATES, open_storage, prepare_study, reap_dead_workers, redact
 
     check_launcher(launcher, workers)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -187,6 +187,8 @@ def run_sweep(
                         where.run_ray_workers(config, n, ray_address, ray_cpus_per_worker, watcher)
                 except where.SweepInterrupted as exc:
                     interrupted = exc
+            if interrupted is None:
+                reap_dead_workers(config)  # a worker killed outright left its trial RUNNING: FAIL it, with why
     storage = open_storage(config.storage, config.heartbeat_s)
     try:
         study = optuna.load_study(study_name=config.study, storage=storage)

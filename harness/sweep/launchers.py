@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.launch.outcomes import JobProgress
-from harness.sweep.study import FINISHED_STATES, SweepConfig, open_storage
+from harness.sweep.study import FINISHED_STATES, PARENT_PID_ENV, SweepConfig, open_storage
 
 STOP_GRACE_S = 30.0
 
@@ -89,6 +89,7 @@ def worker_pythonpath(existing: str) -> str:
 def run_local_workers(config_path: Path, config: SweepConfig, workers: int, watcher: StudyWatcher) -> list[int]:
     env = dict(os.environ) | config.env
     env["PYTHONPATH"] = worker_pythonpath(env.get("PYTHONPATH", ""))
+    env[PARENT_PID_ENV] = str(os.getpid())  # each worker dies with this process (no orphans after kill -9)
     procs: list[subprocess.Popen] = []
     logs = []
     for index in range(workers):

@@ -101,6 +101,24 @@ def run_seed(spec: RunSpec, settings: TrialSettings) -> dict[str, Any]:
             time.sleep(2.0)  # a concurrent trial with the same params runs this seed: reuse its result
 
 
+class DuplicateTrial(Exception):
+    """The sampler gave exactly the params of a finished trial (the worker skips it)."""
+
+    def __init__(self, number: int) -> None:
+        super().__init__(f"same parameters as finished trial {number}")
+        self.number = number
+
+
+def finished_twin(trial: optuna.Trial, params: dict[str, Any]) -> int | None:
+    """The number of a COMPLETE or PRUNED trial with exactly these params, if there is one."""
+    from optuna.trial import TrialState
+
+    for other in trial.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)):
+        if other.number != trial.number and other.params == params:
+            return other.number
+    return None
+
+
 class TrialObjective:
     def __init__(self, settings: TrialSettings) -> None:
         self.settings = settings
@@ -109,6 +127,8 @@ class TrialObjective:
     def __call__(self, trial: optuna.Trial) -> float:
         s = self.settings
         params = suggest(trial, s.distributions)
+        if s.mode != "grid" and (twin := finished_twin(trial, params)) is not None:
+            raise DuplicateTrial(twin)  # grid slots are distinct by construction (prepare_study)
         if s.mode == "grid":
             # one-at-a-time: only the varied key is overridden (the baseline overrides nothing),
             # so the baseline's runs are the method's default-variant runs, shared with `harness run`

@@ -76,6 +76,7 @@ class SweepConfig:
     env: dict[str, str] = field(default_factory=dict)
     command: str = ""
     heartbeat_s: int = 60
+    launch: int = 0  # how many launches of this study came before this one (seeds its samplers)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -252,20 +253,55 @@ def count_states(trials: list[optuna.trial.FrozenTrial]) -> dict[str, int]:
     return counts
 
 
-def fail_dead_trials(study: optuna.Study, storage: optuna.storages.BaseStorage) -> int:
-    """Mark FAIL the RUNNING trials whose worker is gone (same host: process check; RDB: heartbeat)."""
-    running_before = len(study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        optuna.storages.fail_stale_trials(study)
+def fail_dead_trials(study: optuna.Study, storage: optuna.storages.BaseStorage, found_by: str) -> int:
+    """Mark FAIL, with why, the RUNNING trials whose worker is gone (same host: process check;
+    RDB: heartbeat), and mark failed the run folder each left `running`. Returns how many."""
+    running = {t._trial_id for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))}
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        if worker_alive(t.user_attrs.get("worker")) is False:
-            storage.set_trial_user_attr(t._trial_id, "fail_reason", "its worker process died (found by the next launch)")
+        worker = t.user_attrs.get("worker") or {}
+        if worker_alive(worker) is False:
+            reason = f"its worker process died mid-trial (pid {worker.get('pid', '?')} on {worker.get('host', '?')}; {found_by})"
             try:
+                storage.set_trial_user_attr(t._trial_id, "fail_reason", reason)  # before the state: a finished trial takes no attrs
                 storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
             except optuna.exceptions.UpdateFinishedTrialError:
                 pass
-    return running_before - len(study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)  # RDB: workers on any host whose heartbeat stopped
+    dead = [t for t in study.get_trials(deepcopy=False) if t._trial_id in running and t.state == TrialState.FAIL]
+    for t in dead:
+        fail_abandoned_runs(t, t.user_attrs.get("fail_reason") or f"its worker stopped sending heartbeats ({found_by})")
+    return len(dead)
+
+
+def fail_abandoned_runs(trial: optuna.trial.FrozenTrial, reason: str) -> list[Path]:
+    """The trial's run folders that still say `running` but that no process holds: failed, with
+    why (they stay partial and resume from their last checkpoint)."""
+    from datetime import UTC, datetime
+
+    from harness.store import RunFolder
+
+    marked = []
+    for run_id in trial.user_attrs.get("run_ids") or []:
+        folder = RunFolder(Path(trial.user_attrs.get("results", ".")) / run_id)
+        if folder.status().get("state") != "running" or folder.is_locked():
+            continue
+        try:
+            with folder.lock():
+                folder.write_status(state="failed", reason=f"killed: {reason}", failed_at=datetime.now(UTC).isoformat(timespec="seconds"))
+        except UserError:  # taken by another process just now: it is that one's run
+            continue
+        marked.append(folder.path)
+    return marked
+
+
+def reap_dead_workers(config: SweepConfig) -> int:
+    """After the workers of a launch ended: fail the trials a killed worker left RUNNING."""
+    storage = open_storage(config.storage, config.heartbeat_s)
+    with study_lock(config.storage, storage, config.study):
+        study = optuna.load_study(study_name=config.study, storage=storage)
+        return fail_dead_trials(study, storage, "found when this launch's workers ended")
 
 
 def prepare_study(config: SweepConfig) -> tuple[optuna.Study, PrepareReport]:
@@ -289,8 +325,10 @@ def prepare_study(config: SweepConfig) -> tuple[optuna.Study, PrepareReport]:
         study.set_user_attr("command", command)  # the latest launch; all of them in "commands"
         study.set_user_attr("commands", (list(study.user_attrs.get("commands", [])) + [command])[-50:])
         study.set_user_attr("results", config.results)
+        config.launch = int(study.user_attrs.get("launches", 0))
+        study.set_user_attr("launches", config.launch + 1)
         before = len(study.get_trials(deepcopy=False))
-        stale = fail_dead_trials(study, storage)
+        stale = fail_dead_trials(study, storage, "found by the next launch")
         trials = study.get_trials(deepcopy=False)
         live = [t for t in trials if t.state in LIVE_STATES]
         enqueued = 0
@@ -367,8 +405,16 @@ class Heartbeat:
             self._thread.join(5)
 
 
+def sampler_seed(config: SweepConfig, space: Any, worker_index: int) -> int:
+    """Distinct for every (space seed, launch of the study, worker): no launch or worker repeats
+    another's random start-up trials; the same history gives the same seeds."""
+    import numpy as np
+
+    return int(np.random.SeedSequence([int(space.sampler.get("seed", 0)), config.launch, worker_index]).generate_state(1)[0])
+
+
 def make_sampler(config: SweepConfig, space: Any, worker_index: int) -> optuna.samplers.BaseSampler:
-    seed = int(space.sampler.get("seed", 0)) + 1000 * worker_index
+    seed = sampler_seed(config, space, worker_index)
     if config.mode == "grid":
         return optuna.samplers.RandomSampler(seed=seed)  # every param of a grid slot is fixed
     n_startup = int(space.sampler.get("n_startup_trials", min(10, max(2, config.cap // 4))))
@@ -386,6 +432,35 @@ def make_pruner(config: SweepConfig, space: Any, evals: int) -> optuna.pruners.B
 
 
 _current: dict[str, Any] = {}  # the trial this process runs now (for a preemption checkpoint)
+MAX_DUPLICATES_IN_A_ROW = 20
+PARENT_PID_ENV = "HARNESS_SWEEP_PARENT_PID"  # set by the local launcher: the worker dies with that process
+
+
+def die_with_parent(parent_pid: int, poll_s: float = 2.0) -> None:
+    """SIGTERM this process when `parent_pid` (its parent) dies, so no orphan worker keeps
+    claiming and running trials after `kill -9` of the sweep. Linux: prctl(PR_SET_PDEATHSIG);
+    elsewhere a daemon thread that watches the parent. SIGTERM interrupts the current trial
+    cleanly (its slot is put back, its run stays partial and resumes)."""
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        armed = sys.platform.startswith("linux") and libc.prctl(1, int(signal.SIGTERM), 0, 0, 0) == 0  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        armed = False
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os.kill(os.getpid(), signal.SIGTERM)
+        return
+    if armed:
+        return
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            threading.Event().wait(poll_s)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, daemon=True, name="die-with-parent").start()
 
 
 def release_current(reason: str) -> None:
@@ -421,7 +496,7 @@ def run_worker(config: SweepConfig, worker_index: int = 0, handle_signals: bool 
 def _work(config: SweepConfig, worker_index: int, on_trial_done: Callable[[], None] | None) -> dict[str, int]:
     from harness.budget import get_budget
     from harness.launch.job_file import JobInterrupted, import_modules, job_in_progress, stopping
-    from harness.sweep.objective import TrialObjective, TrialSettings
+    from harness.sweep.objective import DuplicateTrial, TrialObjective, TrialSettings
 
     os.environ.update(config.env)
     import_modules(config.imports)
@@ -444,7 +519,8 @@ def _work(config: SweepConfig, worker_index: int, on_trial_done: Callable[[], No
         mode=config.mode,
     )
     objective = TrialObjective(settings)
-    done = {"complete": 0, "pruned": 0, "failed": 0, "interrupted": 0}
+    done = {"complete": 0, "pruned": 0, "failed": 0, "interrupted": 0, "duplicates": 0}
+    duplicates_in_a_row = 0
     while not stopping():
         try:
             trial = claim_trial(study, storage)
@@ -459,6 +535,16 @@ def _work(config: SweepConfig, worker_index: int, on_trial_done: Callable[[], No
             trial.set_user_attr("worker", worker_identity() | {"index": worker_index})
             with job_in_progress():
                 value = objective(trial)
+        except DuplicateTrial as exc:
+            duplicates_in_a_row += 1
+            replaced = duplicates_in_a_row <= MAX_DUPLICATES_IN_A_ROW
+            if replaced:
+                study.enqueue_trial({})  # the slot goes back: the sampler, moved on, draws new params
+            trial.set_user_attr("duplicate_of", exc.number)
+            trial.set_user_attr("fail_reason", f"{exc}: not run again" + ("; a new slot was enqueued" if replaced else f"; {MAX_DUPLICATES_IN_A_ROW} duplicates in a row, so no new slot (the space may be exhausted)"))
+            study.tell(trial, state=TrialState.FAIL, skip_if_finished=True)
+            done["duplicates"] += 1
+            continue
         except optuna.TrialPruned as exc:
             trial.set_user_attr("pruned", str(exc))
             study.tell(trial, state=TrialState.PRUNED, skip_if_finished=True)
@@ -481,6 +567,7 @@ def _work(config: SweepConfig, worker_index: int, on_trial_done: Callable[[], No
         finally:
             heartbeat.stop()
             _current.clear()
+        duplicates_in_a_row = 0
         if on_trial_done is not None:
             on_trial_done()
     done["stopped"] = int(stopping())
@@ -497,6 +584,8 @@ def main(argv: list[str] | None = None) -> int:
         at = args.index("--worker-index")
         index = int(args[at + 1])
         del args[at : at + 2]
+    if os.environ.get(PARENT_PID_ENV):
+        die_with_parent(int(os.environ[PARENT_PID_ENV]))
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
         done = run_worker(SweepConfig.read(args[0]), index)
