@@ -10,13 +10,30 @@ from typing import Annotated
 import typer
 import yaml
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from harness.errors import UserError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help="E²DT benchmark harness.")
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="E²DT benchmark harness.", context_settings={"help_option_names": ["-h", "--help"]})
 console = Console()
 err_console = Console(stderr=True)
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        from harness import __version__
+        from harness.git_info import harness_commit
+
+        typer.echo(f"harness {__version__} (git {harness_commit()})")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_print_version, is_eager=True, help="print the harness version and git commit, then exit")] = False,
+) -> None:
+    """E²DT benchmark harness."""
 
 
 @app.command("list")
@@ -26,37 +43,32 @@ def list_command() -> None:
     from harness.method_config import default_config
     from harness.registry import get_method, get_task, method_names, task_names
 
-    methods = Table(title="methods")
-    for col in ("name", "what it is", "hyperparameters"):
-        methods.add_column(col)
+    from harness.console_tables import name_table, transposed_table
+
+    rows = []
     for name in method_names():
         method = get_method(name)
         # a method's own docstring (e.g. one row of a table of methods), else its module's
         doc = (method.__dict__.get("__doc__") or sys.modules[method.__module__].__doc__ or "").strip().splitlines()
-        methods.add_row(name, doc[0] if doc else "", str(len(default_config(name))))
-    console.print(methods)
-    tasks = Table(title="tasks")
-    for col in ("name", "suite", "paper name", "horizon", "stages"):
-        tasks.add_column(col)
+        rows.append([name, escape(doc[0] if doc else ""), str(len(default_config(name)))])
+    console.print(name_table("methods", "name", ("what it is", "hyperparameters"), rows, console.width))
+    rows = []
     with_modes: dict[str, list[str]] = {}
     for name in task_names():
         task = get_task(name)
-        tasks.add_row(name, task.suite, task.paper_name, str(task.default_horizon), ", ".join(task.stage_names))
+        rows.append([name, task.suite, task.paper_name, str(task.default_horizon), ", ".join(task.stage_names)])
         modes = task.obs_modes()
         if modes.get("state") == name:  # list the other modes once, under the state task's name
             for mode, variant in modes.items():
                 if variant != name:
                     with_modes.setdefault(mode, []).append(f"{name} -> {variant}")
-    console.print(tasks)
+    console.print(name_table("tasks", "name", ("suite", "paper name", "horizon", "stages"), rows, console.width, whole=("paper name",)))
     for mode, pairs in sorted(with_modes.items()):
         console.print(f"--obs-mode {mode} (default: state) runs: {', '.join(pairs)}", soft_wrap=True, highlight=False)
-    budgets = Table(title="budget profiles")
     fields = ("dataset_episodes", "offline_steps", "online_steps", "eval_every", "eval_episodes", "horizon")
-    for col in ("name",) + fields:
-        budgets.add_column(col)
-    for name, budget in load_budgets().items():
-        budgets.add_row(name, *[str(getattr(budget, f) if getattr(budget, f) is not None else "task") for f in fields])
-    console.print(budgets)
+    budgets = load_budgets()
+    values = {f: [str(getattr(b, f) if getattr(b, f) is not None else "task's own") for b in budgets.values()] for f in fields}
+    console.print(transposed_table("budget profiles", "setting", list(budgets), values))
 
 
 @app.command("data")
@@ -99,7 +111,7 @@ def run_command(
     seed: Annotated[int | None, typer.Option(help="one seed")] = None,
     seeds: Annotated[str | None, typer.Option(help="seeds: 0-4, or 0,2,5")] = None,
     budget: Annotated[str, typer.Option(help="budget profile: smoke, quick, medium, paper")] = "quick",
-    set_: Annotated[list[str] | None, typer.Option("--set", help="hyperparameter override key=value (repeatable)")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE", help="hyperparameter override key=value (repeatable)")] = None,
     results: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
     data_dir: Annotated[Path | None, typer.Option(help="dataset cache folder")] = None,
     dataset: Annotated[Path | None, typer.Option(help="use this robomimic-layout HDF5 file as the offline logs")] = None,
@@ -120,6 +132,7 @@ def run_command(
     from harness.jobs import expand_jobs, job_states
     from harness.launch import SlurmOptions, check_launcher, launch_jobs, print_outcomes
     from harness.runner import preflight, resolve_device
+    from harness.writable import check_writable
 
     if seed is not None and seeds is not None:
         raise UserError("give --seed or --seeds, not both")
@@ -136,13 +149,12 @@ def run_command(
     if dataset is not None and not dataset.exists():
         raise UserError(f"--dataset {dataset}: no such file")
     if dry_run:
-        table = Table(title=f"{len(specs)} job(s) in {results}")
-        for col in ("run id", "state"):
-            table.add_column(col)
-        for spec, state in job_states(specs, results):
-            table.add_row(spec.run_id, state)
-        console.print(table)
+        from harness.console_tables import name_table
+
+        rows = [[escape(spec.run_id), state] for spec, state in job_states(specs, results)]
+        console.print(name_table(f"{len(specs)} job(s) in {results}", "run id", ("state",), rows, console.width))
         return
+    check_writable(results, "--results")
     preflight([spec for spec, state in job_states(specs, results) if state != "done"], data_dir, dataset)
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     outcomes = launch_jobs(specs, launcher, workers, results, data_dir, device, command=command, dataset_path=dataset, slurm=slurm, ray_address=ray_address, ray_cpus_per_job=ray_cpus, console=console)
@@ -171,7 +183,7 @@ def export_command(
 @app.command("bench")
 def bench_command(
     name: Annotated[str, typer.Argument(help="benchmark name (dpp, sampler, ...)")],
-    set_: Annotated[list[str] | None, typer.Option("--set", help="benchmark argument key=value (repeatable)")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE", help="benchmark argument key=value (repeatable)")] = None,
 ) -> None:
     """Run a registered benchmark and print its table."""
     from harness.registry import get_benchmark
@@ -196,22 +208,26 @@ app.command("sweep")(sweep_command)
 app.command("report")(report_command)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """The `harness` console script. Every failure a user causes (a bad name, an unknown option,
+    a bad type) is one line on stderr with exit code 2; Ctrl-C exits 130."""
+    from harness.cli_usage import usage_error_line, usage_error_types, with_plain_help
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    command = with_plain_help(typer.main.get_command(app))
     try:
-        app(standalone_mode=False)
+        code = command.main(args, prog_name="harness", standalone_mode=False)
     except UserError as exc:
-        err_console.print(f"error: {exc}", highlight=False, soft_wrap=True)
+        err_console.print(f"error: {exc}", highlight=False, soft_wrap=True, markup=False)
         raise SystemExit(2) from None
     except (typer.Abort, KeyboardInterrupt):
         err_console.print("interrupted: finished runs are kept, partial runs resume from their last checkpoint")
         raise SystemExit(130) from None
-    except Exception as exc:  # click usage errors
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            raise SystemExit(exc.exit_code) from None
-        raise
+    except usage_error_types() as exc:
+        err_console.print(usage_error_line(exc, args), highlight=False, soft_wrap=True, markup=False)
+        raise SystemExit(getattr(exc, "exit_code", 2) or 2) from None
+    if isinstance(code, int) and code:
+        raise SystemExit(code)
 
 
 if __name__ == "__main__":

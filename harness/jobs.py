@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from harness.budget import get_budget
+from harness.errors import UserErrors
 from harness.method_config import parse_overrides
 from harness.registry import get_method, task_name_for_obs_mode
 from harness.spec import RunSpec, parse_seeds
@@ -21,13 +22,16 @@ def expand_jobs(methods: str, tasks: str, seeds: str, budget: str, overrides: li
     `obs_mode` picks each task's registered variant for that observation mode
     (`pick_cube` + rgbd -> `pick_cube_rgbd`), which is then the run's task and part of its id.
     """
-    get_budget(budget)
+    errors = UserErrors()  # every bad name of the command in one line, not one per try
+    errors.check(get_budget, budget)
     method_names = split_list(methods)
     for name in method_names:
-        get_method(name)
-    task_names = [task_name_for_obs_mode(name, obs_mode) for name in split_list(tasks)]
-    seed_list = parse_seeds(seeds)
-    parsed = {m: parse_overrides(m, overrides) for m in method_names}
+        errors.check(get_method, name)
+    task_names = [errors.check(task_name_for_obs_mode, name, obs_mode) for name in split_list(tasks)]
+    seed_list = errors.check(parse_seeds, seeds)
+    errors.raise_any()
+    parsed = {m: errors.check(parse_overrides, m, overrides) for m in method_names}
+    errors.raise_any()
     return [RunSpec(m, t, s, budget, parsed[m]) for m in method_names for t in task_names for s in seed_list]
 
 

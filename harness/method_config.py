@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from harness.errors import UserError
+from harness.errors import UserError, did_you_mean
 
 
 def _read(name: str) -> dict[str, Any]:
@@ -91,7 +91,7 @@ def parse_overrides(method: str, pairs: list[str]) -> tuple[tuple[str, Any], ...
         if key not in defaults and key in renamed_keys(method):
             raise UserError(f"--set {key}: renamed for method {method!r}, use {renamed_keys(method)[key]}")
         if key not in defaults:
-            raise UserError(f"--set {key}: unknown key for method {method!r} (valid: {', '.join(sorted(defaults))})")
+            raise UserError(f"--set {key}: unknown key for method {method!r} (valid: {', '.join(sorted(defaults))}){did_you_mean(key, defaults)}")
         try:
             value = yaml.safe_load(text)
         except yaml.YAMLError:

@@ -23,6 +23,7 @@ from harness.progress import progress_bar
 from harness.quality_levels import EARLY_STOP_VERSION, NOISE_SIGMA, Corruptor, allocate_levels
 from harness.robomimic_hdf5 import checksum_path, read_dataset, recorded_checksum, write_dataset
 from harness.task_api import Task
+from harness.writable import check_writable
 
 DATASET_RESET_SEED_BASE = 10_000_000  # dataset episode i of dataset seed d resets with base + 100000 d + i
 
@@ -139,6 +140,7 @@ def load_or_make_logs(task: Task, spec: LogsSpec, data_dir: Path | None = None, 
             remove_stale_temporaries(path)
             remove_stale_temporaries(checksum_path(path))
         if force or not has_valid_checksum(path):
+            check_writable(path.parent, "--data-dir")  # before the rollouts, not after them
             generate_logs(task, spec, path)
     return read_dataset(path)
 

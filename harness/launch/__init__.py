@@ -28,6 +28,7 @@ from harness.launch.outcomes import (
     count_states,
     exit_code,
     outcomes_table,
+    records_line,
     resumable_table,
 )
 from harness.launch.slurm import SlurmOptions
@@ -48,6 +49,7 @@ __all__ = [
     "exit_code",
     "launch_jobs",
     "outcomes_table",
+    "records_line",
     "print_outcomes",
     "resumable_table",
     "sigterm_as_interrupt",
@@ -56,7 +58,10 @@ __all__ = [
 
 def print_outcomes(console: Console, outcomes: list[JobOutcome]) -> int:
     """Print the outcome table; return the exit code (1 if some job failed)."""
-    console.print(outcomes_table(outcomes))
+    console.print(outcomes_table(outcomes, width=console.width))
+    where = records_line(outcomes)
+    if where:
+        console.print(where, soft_wrap=True, highlight=False, markup=False)
     failed = [o for o in outcomes if o.state == FAILED]
     if failed:
         console.print(f"[red]{len(failed)} of {len(outcomes)} job(s) failed[/]: their records (log.txt, status.json) say why; rerun the same command to retry them (finished runs are skipped)")

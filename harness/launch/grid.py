@@ -108,7 +108,7 @@ def launch_jobs(
             outcomes[outcome.run_id] = outcome
         ordered = [outcomes[s.run_id] for s in specs if s.run_id in outcomes]
         if console is not None:
-            console.print(outcomes_table(ordered))
+            console.print(outcomes_table(ordered, width=console.width))
             console.print(resumable_table(ordered))
             if stop.message != "interrupted":
                 console.print(stop.message)

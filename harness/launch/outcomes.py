@@ -9,7 +9,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rich.console import RenderableType
+from rich.markup import escape
 from rich.table import Table
+
+from harness.console_tables import name_table
 
 from harness.progress import progress_bar
 from harness.spec import RunSpec
@@ -93,19 +97,23 @@ def _results_root(outcome: JobOutcome) -> Path | None:
     return folder.parents[depth - 1]
 
 
-def outcomes_table(outcomes: list[JobOutcome], title: str | None = None) -> Table:
+def records_line(outcomes: list[JobOutcome]) -> str:
+    """Where the records went, as a real path: the run folder of a single job, else the root."""
+    if len(outcomes) == 1 and outcomes[0].folder:
+        return f"records in {outcomes[0].folder}"
+    roots = {_results_root(o) for o in outcomes} - {None}
+    return f"records in {roots.pop()} (one folder per run id)" if len(roots) == 1 else ""
+
+
+def outcomes_table(outcomes: list[JobOutcome], title: str | None = None, width: int = 80) -> RenderableType:
     counts = count_states(outcomes)
     summary = ", ".join(f"{n} {state}" for state, n in counts.items() if n)
-    roots = {_results_root(o) for o in outcomes} - {None}
-    where = f" (records in {roots.pop()}/<run id>)" if len(roots) == 1 else ""
-    table = Table(title=title or f"{len(outcomes)} job(s): {summary}{where}")
-    for col in ("run id", "outcome", "final success_once", "wall s", "ran on", "reason"):
-        table.add_column(col, overflow="fold")
     style = {DONE_NOW: "green", SKIPPED: "cyan", FAILED: "red", INTERRUPTED: "yellow", NOT_STARTED: "yellow"}
+    rows = []
     for o in outcomes:
         ran_on = f"{o.launcher}:{o.host}" if o.host else o.launcher
-        table.add_row(o.run_id, f"[{style.get(o.state, '')}]{o.state}[/]", _fmt(o.final_success_once, 2), _fmt(o.wall_s, 1), ran_on, o.reason)
-    return table
+        rows.append([escape(o.run_id), f"[{style.get(o.state, '')}]{o.state}[/]", _fmt(o.final_success_once, 2), _fmt(o.wall_s, 1), escape(ran_on), escape(o.reason)])
+    return name_table(title or f"{len(outcomes)} job(s): {summary}", "run id", ("outcome", "final success_once", "wall s", "ran on", "reason"), rows, width, whole=("outcome", "ran on"))
 
 
 def resumable_table(outcomes: list[JobOutcome]) -> Table:

@@ -249,7 +249,7 @@ def sweep_command(
     mode: Annotated[str | None, typer.Option(help="tpe (Optuna search) or grid (one-at-a-time over each param's grid values)")] = None,
     launcher: Annotated[str, typer.Option(help="where sweep workers run: " + ", ".join(LAUNCHERS))] = "local",
     workers: Annotated[int | None, typer.Option(help="sweep workers, each running trials one after another (default: CPU count, at most the trials left)")] = None,
-    set_: Annotated[list[str] | None, typer.Option("--set", help="fixed hyperparameter override key=value for every trial (repeatable)")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE", help="fixed hyperparameter override key=value for every trial (repeatable)")] = None,
     results: Annotated[Path, typer.Option(help="results folder (runs, and sweeps/<study>/ outputs)")] = Path("results"),
     data_dir: Annotated[Path | None, typer.Option(help="dataset cache folder")] = None,
     device: Annotated[str, typer.Option(help="auto, cpu or cuda")] = "auto",
@@ -279,6 +279,9 @@ def sweep_command(
     if dry_run:
         console.print(plan_table(config))
         return
+    from harness.writable import check_writable
+
+    check_writable(Path(config.results), "--results")
     try:
         result = run_sweep(config, launcher, workers, slurm, ray_address, ray_cpus, report_only=report_only)
     except SweepStopped as stop:
