@@ -224,7 +224,9 @@ def main(argv: list[str] | None = None) -> None:
         err_console.print("interrupted: finished runs are kept, partial runs resume from their last checkpoint")
         raise SystemExit(130) from None
     except usage_error_types() as exc:
-        err_console.print(usage_error_line(exc, args), highlight=False, soft_wrap=True, markup=False)
+        line = usage_error_line(exc, args)
+        if line:
+            err_console.print(line, highlight=False, soft_wrap=True, markup=False)
         raise SystemExit(getattr(exc, "exit_code", 2) or 2) from None
     if isinstance(code, int) and code:
         raise SystemExit(code)

@@ -69,8 +69,10 @@ def unknown_options(exc: BaseException, args: list[str]) -> list[str]:
 
 
 def usage_error_line(exc: BaseException, args: list[str]) -> str:
-    """The one line for a click usage error."""
+    """The one line for a click usage error ("" for a bare `harness`: its help is the answer)."""
     path = _command_path(exc)
+    if _is(exc, "NoArgsIsHelpError"):
+        return exc.format_message().strip()  # type: ignore[attr-defined]  (Typer has printed the help already)
     if _is(exc, "NoSuchOption") and getattr(exc, "ctx", None) is not None:
         known = [o for o in _options_of(exc.ctx) if o.startswith("--")]  # type: ignore[attr-defined]
         parts = []

@@ -50,6 +50,8 @@ def test_usage_errors_are_one_line_exit_2_with_did_you_mean_and_help_and_version
     for args in (["-h"], ["--help"], ["run", "-h"]):
         shown = harness(*args, env={"COLUMNS": "100"})
         assert shown.returncode == 0 and "Usage: harness" in shown.stdout, shown.stderr
+    bare = harness(env={"COLUMNS": "100"})  # no command: the help, and no empty "error:" line
+    assert "Usage: harness" in bare.stdout + bare.stderr and "error:" not in bare.stderr, bare.stderr
     run_help = harness("run", "-h", env={"COLUMNS": "100"}).stdout
     assert "KEY=VALUE" in run_help and "<bool>" not in run_help and "<list[str]>" not in run_help
     assert re.search(r"--dry-run\s+list the jobs", run_help), run_help
