@@ -40,10 +40,9 @@ def _root(
 def list_command() -> None:
     """Print the registered methods, tasks and budget profiles."""
     from harness.budget import load_budgets
+    from harness.console_tables import name_table, transposed_table
     from harness.method_config import default_config
     from harness.registry import get_method, get_task, method_names, task_names
-
-    from harness.console_tables import name_table, transposed_table
 
     rows = []
     for name in method_names():

@@ -14,7 +14,6 @@ from rich.markup import escape
 from rich.table import Table
 
 from harness.console_tables import name_table
-
 from harness.progress import progress_bar
 from harness.spec import RunSpec
 from harness.store import DONE, NEW, RUNNING, RunStore
