@@ -156,7 +156,7 @@ def run_sweep(
     from harness.launch.outcomes import job_progress
     from harness.sweep import launchers as where
     from harness.sweep.outputs import export_study
-    from harness.sweep.study import FINISHED_STATES, open_storage, prepare_study, redact
+    from harness.sweep.study import FINISHED_STATES, open_storage, prepare_study, reap_dead_workers, redact
 
     check_launcher(launcher, workers)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -187,6 +187,8 @@ def run_sweep(
                         where.run_ray_workers(config, n, ray_address, ray_cpus_per_worker, watcher)
                 except where.SweepInterrupted as exc:
                     interrupted = exc
+            if interrupted is None:
+                reap_dead_workers(config)  # a worker killed outright left its trial RUNNING: FAIL it, with why
     storage = open_storage(config.storage, config.heartbeat_s)
     try:
         study = optuna.load_study(study_name=config.study, storage=storage)
@@ -247,7 +249,7 @@ def sweep_command(
     mode: Annotated[str | None, typer.Option(help="tpe (Optuna search) or grid (one-at-a-time over each param's grid values)")] = None,
     launcher: Annotated[str, typer.Option(help="where sweep workers run: " + ", ".join(LAUNCHERS))] = "local",
     workers: Annotated[int | None, typer.Option(help="sweep workers, each running trials one after another (default: CPU count, at most the trials left)")] = None,
-    set_: Annotated[list[str] | None, typer.Option("--set", help="fixed hyperparameter override key=value for every trial (repeatable)")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE", help="fixed hyperparameter override key=value for every trial (repeatable)")] = None,
     results: Annotated[Path, typer.Option(help="results folder (runs, and sweeps/<study>/ outputs)")] = Path("results"),
     data_dir: Annotated[Path | None, typer.Option(help="dataset cache folder")] = None,
     device: Annotated[str, typer.Option(help="auto, cpu or cuda")] = "auto",
@@ -277,6 +279,9 @@ def sweep_command(
     if dry_run:
         console.print(plan_table(config))
         return
+    from harness.writable import check_writable
+
+    check_writable(Path(config.results), "--results")
     try:
         result = run_sweep(config, launcher, workers, slurm, ray_address, ray_cpus, report_only=report_only)
     except SweepStopped as stop:
