@@ -14,6 +14,7 @@ from methods.dt.action_loss import ACTION_LOSSES, log_std_range, per_dim_nll, st
 from methods.dt.heldout_probe import PreSuccessProbe, heldout_indices
 from methods.dt.learner import DTLearner, shape_from_config
 from methods.dt.replay import ReplayBuffer
+from methods.dt.training import check_learner_config
 from methods.obs_normalizer import ObsNormalizer
 
 
@@ -55,6 +56,12 @@ def test_fixed_sigma_pins_the_log_std_range():
     cfg = {"action_loss": "nll_fixed_sigma", "fixed_log_std": -1.0, "log_std_min": -5.0, "log_std_max": 0.0}
     assert log_std_range(cfg) == (-1.0, -1.0)
     assert log_std_range(cfg | {"action_loss": "mse"}) == (-5.0, 0.0)
+
+
+def test_equal_log_std_bounds_fix_sigma_and_pass_the_config_check():
+    cfg = resolve_config("dt", "toy_reach", "smoke", (("action_loss", "nll_learned_sigma"), ("log_std_max", -1.0), ("log_std_min", -1.0)))
+    check_learner_config(cfg)  # the pilot fixed σ this way: still accepted
+    assert log_std_range(cfg) == (-1.0, -1.0)
 
 
 @pytest.mark.parametrize("loss", ACTION_LOSSES)

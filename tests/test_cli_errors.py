@@ -34,6 +34,7 @@ E2DT_LIFT = ["run", "--method", "e2dt", "--task", "lift", "--budget", "smoke"]
         ([*E2DT_LIFT, "--set", "lr=-1"], "lr=-1.0 is invalid (valid: a finite number > 0)"),
         ([*E2DT_LIFT, "--set", "lr=.inf"], "--set lr=.inf: expected a finite number"),
         ([*E2DT_LIFT, "--set", "lr=.nan"], "--set lr=.nan: expected a finite number"),
+        ([*E2DT_LIFT, "--set", "log_std_min=0", "--set", "log_std_max=-1"], "log_std_max=-1.0 is invalid (valid: a number >= log_std_min=0.0)"),
         ([*RUN_LIFT, "--set", "lr=-1"], "lr=-1.0 is invalid (valid: a finite number > 0)"),
         ([*RUN_LIFT, "--set", "hidden=0"], "hidden=0 is invalid (valid: an integer >= 1)"),
         (["run", "--method", "sac", "--task", "lift", "--budget", "smoke", "--set", "learning_rate=0"], "learning_rate must be a finite number > 0"),

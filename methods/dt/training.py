@@ -55,7 +55,8 @@ def check_learner_config(cfg: dict[str, Any]) -> None:
     require_int(cfg, "warmup_steps", 0)
     for key in ("log_std_min", "log_std_max", "fixed_log_std", "target_entropy_per_dim", "eval_target_mult", "rollout_target_mult"):
         require_number(cfg, key, -math.inf)
-    require(cfg, "log_std_max", cfg["log_std_min"] < cfg["log_std_max"], f"a number > log_std_min={cfg['log_std_min']}")
+    # equal bounds fix σ (the squashed head then outputs exactly that value)
+    require(cfg, "log_std_max", cfg["log_std_min"] <= cfg["log_std_max"], f"a number >= log_std_min={cfg['log_std_min']}")
     require(cfg, "action_loss", cfg.get("action_loss") in ACTION_LOSSES, ", ".join(ACTION_LOSSES))
     require_number(cfg, "beta_nll_exponent", 0.0, 1.0)
     require_int(cfg, "heldout_episodes", 0)
