@@ -74,8 +74,16 @@ def stale_temporaries(path: Path) -> list[Path]:
 
 def remove_stale_temporaries(path: Path) -> list[Path]:
     """Remove them; call only while holding the lock that every writer of `path` holds."""
-    removed = []
-    for tmp in stale_temporaries(path):
+    return _remove(stale_temporaries(path))
+
+
+def remove_temporaries_in(directory: Path) -> list[Path]:
+    """Remove every temporary (`.*.tmp`) in `directory`; only while holding the lock that every
+    writer of the folder holds."""
+    return _remove(sorted(p for p in directory.glob(".*.tmp") if p.is_file()) if directory.is_dir() else [])
+
+
+def _remove(temporaries: list[Path]) -> list[Path]:
+    for tmp in temporaries:
         tmp.unlink(missing_ok=True)
-        removed.append(tmp)
-    return removed
+    return temporaries

@@ -217,7 +217,7 @@ def _train_or_record_failure(method_cls: type, ctx: TrainContext) -> None:
     except BaseException as exc:
         reason = f"{type(exc).__name__}: {exc}"
         ctx.log("failed: " + reason + "\n" + traceback.format_exc())
-        ctx.folder.write_status(state="failed", reason=reason, failed_at=_now())
+        ctx.folder.mark_failed(reason)
         ctx.close()
         raise
     ctx.close()

@@ -22,12 +22,13 @@ import os
 import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 import torch
 
-from harness.atomic_files import temporary_sibling, write_json_atomic
+from harness.atomic_files import remove_temporaries_in, temporary_sibling, write_json_atomic
 from harness.errors import UserError
 from harness.spec import RunSpec
 
@@ -102,6 +103,10 @@ class RunFolder:
         status.update(fields)
         write_json_atomic(self.status_file, status)
 
+    def mark_failed(self, reason: str) -> None:
+        """status.json says `failed`, why, and when (the run stays partial: it resumes)."""
+        self.write_status(state="failed", reason=reason, failed_at=datetime.now(UTC).isoformat(timespec="seconds"))
+
     def reset(self) -> None:
         """Remove every record (a partial run with no checkpoint starts over)."""
         for child in self.path.iterdir():
@@ -129,13 +134,7 @@ class RunFolder:
             handle.close()
 
     def remove_stale_temporaries(self) -> list[Path]:
-        removed = []
-        for directory in (self.path, self.checkpoint_dir):
-            if directory.is_dir():
-                removed += [tmp for tmp in directory.glob(".*.tmp") if tmp.is_file()]
-        for tmp in removed:
-            tmp.unlink(missing_ok=True)
-        return removed
+        return remove_temporaries_in(self.path) + remove_temporaries_in(self.checkpoint_dir)
 
     def is_locked(self) -> bool:
         lock_path = self.path / "run.lock"

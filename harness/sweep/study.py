@@ -278,8 +278,6 @@ def fail_dead_trials(study: optuna.Study, storage: optuna.storages.BaseStorage, 
 def fail_abandoned_runs(trial: optuna.trial.FrozenTrial, reason: str) -> list[Path]:
     """The trial's run folders that still say `running` but that no process holds: failed, with
     why (they stay partial and resume from their last checkpoint)."""
-    from datetime import UTC, datetime
-
     from harness.store import RunFolder
 
     marked = []
@@ -289,7 +287,7 @@ def fail_abandoned_runs(trial: optuna.trial.FrozenTrial, reason: str) -> list[Pa
             continue
         try:
             with folder.lock():
-                folder.write_status(state="failed", reason=f"killed: {reason}", failed_at=datetime.now(UTC).isoformat(timespec="seconds"))
+                folder.mark_failed(f"killed: {reason}")
         except UserError:  # taken by another process just now: it is that one's run
             continue
         marked.append(folder.path)
