@@ -11,7 +11,8 @@ given) and the sum of its selection.csv refresh times against the run's wall tim
 a share <= 15% at the quick budget with the default K.
 
 Arguments (`--set key=value`): task (nut_assembly), budget (quick), seed (0), repeats (3),
-run (true), results (a temp folder), data_dir (the default data dir), device (cpu), threads (the
+run (true), results (a temp folder), data_dir (the default data dir), device (auto; also
+`harness bench sampler --device cuda`), threads (the
 harness default), overrides (a list of "key=value" strings for the e2dt config).
 """
 
@@ -135,7 +136,7 @@ def run(
     run: bool = True,  # noqa: A002 - the benchmark's own argument name
     results: str | None = None,
     data_dir: str | None = None,
-    device: str = "cpu",
+    device: str = "auto",
     threads: int | None = None,
     overrides: list[str] | None = None,
 ) -> dict[str, Any]:

@@ -126,11 +126,19 @@ def run_command(
     slurm_gpus: Annotated[int | None, typer.Option(help="GPUs per Slurm job")] = None,
     ray_address: Annotated[str | None, typer.Option(help="Ray cluster address (default $RAY_ADDRESS, else a local Ray instance)")] = None,
     ray_cpus: Annotated[float, typer.Option(help="CPUs Ray reserves per job")] = 1.0,
+    ray_gpus: Annotated[float | None, typer.Option(help="GPUs (or a fraction, e.g. 0.25) Ray reserves per job (default: 1 for cuda, and for auto on a cluster with GPUs)")] = None,
+    threads_per_job: Annotated[int | None, typer.Option(help="torch threads per job (default: cores / jobs at once locally, the CPUs per job on slurm/ray)")] = None,
+    deterministic: Annotated[bool | None, typer.Option("--deterministic/--no-deterministic", help="deterministic torch kernels (default: on for cpu, off for cuda, where it costs speed; README)")] = None,
+    sim_backend: Annotated[str, typer.Option(help="simulator backend of tasks that offer one (ManiSkill): auto, cpu or gpu")] = "cpu",
+    render_backend: Annotated[str, typer.Option(help="renderer of tasks that offer one (ManiSkill): auto, none, cpu or gpu")] = "auto",
+    allow_device_change: Annotated[bool, typer.Option("--allow-device-change", help="let a partial run resume on another device or sim backend (recorded in status.json)")] = False,
 ) -> None:
     """Run method(s) x task(s) x seed(s): offline pretraining, online finetuning, evaluations."""
+    from harness.device_options import DeviceOptions
     from harness.jobs import expand_jobs, job_states
     from harness.launch import SlurmOptions, check_launcher, launch_jobs, print_outcomes
-    from harness.runner import preflight, resolve_device
+    from harness.launch.ray_launcher import check_ray_gpus
+    from harness.runner import check_resumes, preflight, resolve_device
     from harness.writable import check_writable
 
     if seed is not None and seeds is not None:
@@ -138,8 +146,13 @@ def run_command(
     seed_text = seeds if seeds is not None else str(seed if seed is not None else 0)
     specs = expand_jobs(method, task, seed_text, budget, set_ or [], obs_mode=obs_mode)
     check_launcher(launcher, workers)
+    options = DeviceOptions(deterministic, sim_backend, render_backend, allow_device_change)
+    options.check()
     if launcher == "local":
         resolve_device(device)  # slurm/ray: resolved on the node that runs the job
+        check_sim_options(specs, options)
+    if launcher == "ray":
+        check_ray_gpus(ray_gpus, device)
     slurm = (
         SlurmOptions.load(slurm_profile, partition=slurm_partition, timeout_min=slurm_time_min, cpus_per_task=slurm_cpus, mem_gb=slurm_mem_gb, gpus_per_node=slurm_gpus)
         if launcher == "slurm"
@@ -154,9 +167,15 @@ def run_command(
         console.print(name_table(f"{len(specs)} job(s) in {results}", "run id", ("state",), rows, console.width))
         return
     check_writable(results, "--results")
+    if launcher == "local":
+        check_resumes(specs, results, device, options)
+    console.print(device_line(specs, results, launcher, workers, device, options, slurm, ray_cpus, threads_per_job), soft_wrap=True, highlight=False, markup=False)
     preflight([spec for spec, state in job_states(specs, results) if state != "done"], data_dir, dataset)
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    outcomes = launch_jobs(specs, launcher, workers, results, data_dir, device, command=command, dataset_path=dataset, slurm=slurm, ray_address=ray_address, ray_cpus_per_job=ray_cpus, console=console)
+    outcomes = launch_jobs(
+        specs, launcher, workers, results, data_dir, device, command=command, dataset_path=dataset, slurm=slurm, ray_address=ray_address, ray_cpus_per_job=ray_cpus,
+        ray_gpus_per_job=ray_gpus, options=options, threads=threads_per_job, console=console,
+    )
     failed = print_outcomes(console, outcomes)
     from harness.reference_context import context_lines
 
@@ -164,6 +183,32 @@ def run_command(
         console.print(line, soft_wrap=True, highlight=False)
     if failed:
         raise SystemExit(1)  # some job failed; the table says which and why
+
+
+def check_sim_options(specs: list, options: object) -> None:
+    """Every task of the grid accepts --sim-backend/--render-backend here (one line, exit 2)."""
+    from harness.registry import get_task
+
+    for name in sorted({spec.task for spec in specs}):
+        get_task(name).sim_options(options.sim_backend, options.render_backend)  # type: ignore[attr-defined]
+
+
+def device_line(specs: list, results: Path, launcher: str, workers: int | None, device: str, options: object, slurm: object, ray_cpus: float, threads: int | None) -> str:
+    """The run's first line: the device the jobs resolve to (and why), determinism, threads, sim backend."""
+    import torch
+
+    from harness.determinism import resolve_deterministic
+    from harness.launch.grid import job_threads
+    from harness.runner import resolve_device
+
+    n_threads = job_threads(specs, results, launcher, workers, slurm, ray_cpus, threads)  # type: ignore[arg-type]
+    sim = f"sim backend {options.sim_backend}"  # type: ignore[attr-defined]
+    if launcher != "local":
+        return f"device: --device {device}, resolved on each {launcher} node (the outcome table says which); {n_threads} torch thread(s) per job; {sim}"
+    resolved = resolve_device(device)
+    why = "" if device == resolved else (" (--device auto: no CUDA device here)" if resolved == "cpu" else f" (--device auto: {torch.cuda.get_device_name()})")
+    mode = "deterministic" if resolve_deterministic(resolved, options.deterministic) else "not deterministic (--deterministic makes it so)"  # type: ignore[attr-defined]
+    return f"device: {resolved}{why}, {mode}, {n_threads} torch thread(s) per job, {sim}"
 
 
 @app.command("export")
@@ -183,12 +228,21 @@ def export_command(
 def bench_command(
     name: Annotated[str, typer.Argument(help="benchmark name (dpp, sampler, ...)")],
     set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE", help="benchmark argument key=value (repeatable)")] = None,
+    device: Annotated[str | None, typer.Option(help="auto, cpu or cuda, for benchmarks that run a model (encoder, sampler; default auto)")] = None,
 ) -> None:
     """Run a registered benchmark and print its table."""
+    import inspect
+
     from harness.registry import get_benchmark
 
     bench = get_benchmark(name)
-    kwargs = {}
+    kwargs: dict[str, object] = {}
+    if device is not None:
+        if "device" not in inspect.signature(bench).parameters:
+            raise UserError(f"bench {name}: no --device (it runs on the CPU by design); benchmarks with --device: encoder, sampler")
+        from harness.runner import resolve_device
+
+        kwargs["device"] = resolve_device(device)
     for pair in set_ or []:
         if "=" not in pair:
             raise UserError(f"--set {pair!r}: expected key=value")

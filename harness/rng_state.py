@@ -1,4 +1,12 @@
-"""Capture and restore the global RNG states (python, numpy, torch) for exact resumes."""
+"""Capture and restore the global RNG states (python, numpy, torch CPU and every CUDA device)
+for exact resumes.
+
+The CUDA generators (dropout masks and sampling noise drawn on the GPU) are captured whenever
+CUDA is available; a checkpoint written on a CUDA node and restored on one restores them too.
+Restoring a state with CUDA generators where no CUDA device exists (a resume moved to a CPU
+node, which the runner refuses unless `--allow-device-change`) restores the CPU generators only;
+a state without them restored on a CUDA node leaves the CUDA generators as seeded.
+"""
 
 from __future__ import annotations
 
@@ -12,14 +20,22 @@ import torch
 def seed_everything(seed: int) -> None:
     random.seed(seed)
     np.random.seed(seed % (2**32))
-    torch.manual_seed(seed)
+    torch.manual_seed(seed)  # seeds every CUDA device's generator too
 
 
 def capture_rng_state() -> dict[str, Any]:
-    return {"python": random.getstate(), "numpy": np.random.get_state(), "torch": torch.get_rng_state()}
+    state: dict[str, Any] = {"python": random.getstate(), "numpy": np.random.get_state(), "torch": torch.get_rng_state()}
+    if torch.cuda.is_available():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
 
 
 def restore_rng_state(state: dict[str, Any]) -> None:
     random.setstate(state["python"])
     np.random.set_state(state["numpy"])
     torch.set_rng_state(state["torch"])
+    cuda_states = state.get("cuda")
+    if cuda_states and torch.cuda.is_available():
+        count = min(len(cuda_states), torch.cuda.device_count())
+        for index in range(count):
+            torch.cuda.set_rng_state(cuda_states[index], index)

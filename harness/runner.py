@@ -21,6 +21,9 @@ from rich.progress import Progress
 from harness.atomic_files import write_json_atomic
 from harness.budget import Budget, get_budget
 from harness.dataset import OfflineDataset
+from harness.determinism import apply_determinism, resolve_deterministic
+from harness.device_options import DEVICES, DeviceOptions
+from harness.device_segments import check_resume, new_segment, recorded_segments
 from harness.errors import UserError
 from harness.git_info import harness_commit
 from harness.method_api import TaskInfo, TrainContext
@@ -42,11 +45,12 @@ class RunOutcome:
     folder: Path
     summary: dict[str, Any] | None = None
     reason: str = ""
+    device: str = ""  # the device the run ran on (its last segment's, for a skipped run)
 
 
 def resolve_device(device: str) -> str:
-    if device not in ("auto", "cpu", "cuda"):
-        raise UserError(f"unknown device {device!r} (valid: auto, cpu, cuda)")
+    if device not in DEVICES:
+        raise UserError(f"unknown device {device!r} (valid: {', '.join(DEVICES)})")
     if device == "auto":
         return "cuda" if torch.cuda.is_available() else "cpu"
     if device == "cuda" and not torch.cuda.is_available():
@@ -103,15 +107,25 @@ def run_one(
     dataset_path: Path | None = None,
     checkpoint_every_s: float | None = None,
     show_progress: bool = True,
+    options: DeviceOptions | None = None,
+    torch_threads: int | None = None,
 ) -> RunOutcome:
+    """`options`: determinism, simulator backends, device changes on resume (defaults:
+    DeviceOptions()); `torch_threads`: intra-op threads (default $HARNESS_TORCH_THREADS, else 1)."""
     # --- validation: nothing is written before all of this passes
     if checkpoint_every_s is None:
         checkpoint_every_s = float(os.environ.get("HARNESS_CHECKPOINT_EVERY_S", "60"))
     method_cls, task, budget, config, device = _resolve_run(spec, device)
+    options = options or DeviceOptions()
+    options.check()
+    env_options = task.sim_options(options.sim_backend, options.render_backend)
+    threads = int(torch_threads or os.environ.get("HARNESS_TORCH_THREADS", "1"))
+    deterministic = resolve_deterministic(device, options.deterministic)
+    segment = new_segment(device, deterministic, threads, env_options.get("sim_backend", "cpu"), env_options.get("render_backend", "default"))
     folder = RunStore(results).folder(spec)
     state = folder.state()
     if state == DONE:
-        return RunOutcome(spec, "skipped", folder.path, folder.read_json(folder.summary_file), "already done")
+        return _skipped(spec, folder)
     if state == RUNNING:
         raise UserError(f"run {spec.run_id} is being run by another process right now")
     task.check_available()
@@ -125,11 +139,12 @@ def run_one(
     with folder.lock():
         state = folder.state(lock_held=True)
         if state == DONE:
-            return RunOutcome(spec, "skipped", folder.path, folder.read_json(folder.summary_file), "already done")
-        resuming = _open_run_folder(folder, state, spec, config, budget, horizon, dataset, device, command)
+            return _skipped(spec, folder)
+        resuming, notes = _open_run_folder(folder, state, spec, config, budget, horizon, dataset, segment, options.allow_device_change, command)
         route_mujoco_log(folder.path)
+        apply_determinism(deterministic)
         seed_everything(spec.seed)
-        torch.set_num_threads(int(os.environ.get("HARNESS_TORCH_THREADS", "1")))
+        torch.set_num_threads(threads)
         with progress_bar() as progress:
             on_progress = _progress_callback(progress, spec.method, budget, show_progress)
             ctx = TrainContext(
@@ -139,18 +154,31 @@ def run_one(
                 task_info=task_info,
                 dataset=dataset,
                 folder=folder,
-                env_factory=lambda: task.make_env(horizon),
-                eval_env_factory=lambda: task.make_env(horizon),
+                env_factory=lambda: task.make_env(horizon, **env_options),
+                eval_env_factory=lambda: task.make_env(horizon, **env_options),
                 device=device,
                 on_progress=on_progress,
                 goal_view=task.goal_view,
                 checkpoint_every_s=checkpoint_every_s,
             )
-            ctx.log(f"{'resuming' if resuming else 'starting'} {spec.run_id} on {device}")
+            ctx.log(f"{'resuming' if resuming else 'starting'} {spec.run_id} on {describe_segment(segment)}")
+            for note in notes:
+                ctx.log(note)
             _train_or_record_failure(method_cls, ctx)
             wall = ctx.wall_s
         summary = _finish_run(folder, budget, ctx, wall)
-    return RunOutcome(spec, "done", folder.path, summary)
+    return RunOutcome(spec, "done", folder.path, summary, device=device)
+
+
+def describe_segment(segment: dict[str, Any]) -> str:
+    """`cpu (deterministic, 2 torch threads, sim backend cpu)`: a run's device in one phrase."""
+    return f"{segment['device']} ({'deterministic' if segment['deterministic'] else 'not deterministic'}, {segment['torch_threads']} torch thread(s), sim backend {segment['sim_backend']})"
+
+
+def _skipped(spec: RunSpec, folder: RunFolder) -> RunOutcome:
+    segments = recorded_segments(folder)
+    device = str(segments[-1].get("device", "")) if segments else ""
+    return RunOutcome(spec, "skipped", folder.path, folder.read_json(folder.summary_file), "already done", device=device)
 
 
 def _resolve_run(spec: RunSpec, device: str) -> tuple[type, Task, Budget, dict[str, Any], str]:
@@ -164,16 +192,31 @@ def _resolve_run(spec: RunSpec, device: str) -> tuple[type, Task, Budget, dict[s
     return method_cls, task, budget, config, resolve_device(device)
 
 
-def _open_run_folder(folder: RunFolder, state: str, spec: RunSpec, config: dict[str, Any], budget: Budget, horizon: int, dataset: OfflineDataset, device: str, command: str) -> bool:
+def _open_run_folder(
+    folder: RunFolder, state: str, spec: RunSpec, config: dict[str, Any], budget: Budget, horizon: int, dataset: OfflineDataset, segment: dict[str, Any], allow_device_change: bool, command: str
+) -> tuple[bool, list[str]]:
     """Under the folder's lock: resume a partial run that has a checkpoint (else wipe it), write
-    spec.json and config.json, and mark the run as running. Returns whether it resumes."""
+    spec.json and config.json, and mark the run as running, with this process's device segment.
+    Returns whether it resumes and the log lines about a device change. A resume on another
+    device or sim backend raises UserError before anything is written (harness/device_segments.py)."""
     resuming = state == PARTIAL and folder.load_checkpoint() is not None
+    previous_segments = recorded_segments(folder) if resuming else []
+    notes = check_resume(spec.run_id, previous_segments, segment, allow_device_change)
     if state == PARTIAL and not resuming:
         folder.reset()
+    first = previous_segments[0] if previous_segments else segment
     write_json_atomic(folder.spec_file, spec.to_dict())
     write_json_atomic(
         folder.config_file,
-        {"config": config, "budget": budget.to_dict(), "horizon": horizon, "dataset": {"path": dataset.path, "sha256": dataset.sha256, "episodes": len(dataset.trajectories)}, "device": device},
+        {
+            "config": config,
+            "budget": budget.to_dict(),
+            "horizon": horizon,
+            "dataset": {"path": dataset.path, "sha256": dataset.sha256, "episodes": len(dataset.trajectories)},
+            "device": first["device"],  # the device the run started on; every segment's is in status.json
+            "deterministic": first.get("deterministic", segment["deterministic"]),
+            "sim_backend": first.get("sim_backend", segment["sim_backend"]),
+        },
     )
     previous = folder.status()
     folder.write_status(
@@ -186,8 +229,25 @@ def _open_run_folder(folder: RunFolder, state: str, spec: RunSpec, config: dict[
         host=socket.gethostname(),
         versions={"python": platform.python_version(), "torch": torch.__version__, "numpy": np.__version__},
         pid=os.getpid(),
+        segments=previous_segments + [segment],
     )
-    return resuming
+    return resuming, notes
+
+
+def check_resumes(specs: list[RunSpec], results: Path | str, device: str, options: DeviceOptions) -> None:
+    """Before launching on this machine: a partial run (with a checkpoint) whose recorded device
+    or sim backend differs from what it would resume on raises the one-line UserError here,
+    rather than as a failed job after the launch (`run_one` checks again under the run's lock)."""
+    device = resolve_device(device)
+    store = RunStore(results)
+    for spec in specs:
+        folder = store.folder(spec)
+        if folder.state() != PARTIAL or not (folder.last_checkpoint.exists() or folder.backup_checkpoint.exists()):
+            continue
+        env_options = get_task(spec.task).sim_options(options.sim_backend, options.render_backend)
+        deterministic = resolve_deterministic(device, options.deterministic)
+        segment = new_segment(device, deterministic, 1, env_options.get("sim_backend", "cpu"), env_options.get("render_backend", "default"))
+        check_resume(spec.run_id, recorded_segments(folder), segment, options.allow_device_change)
 
 
 def _progress_callback(progress: Progress, method: str, budget: Budget, show_progress: bool) -> Callable[[TrainContext], None]:

@@ -74,6 +74,24 @@ class Task(abc.ABC):
         """Raise harness.errors.UserError with a one-line fix if the task cannot run here."""
         return None
 
+    def sim_options(self, sim_backend: str = "cpu", render_backend: str = "auto") -> dict[str, Any]:
+        """`make_env` options for `harness run --sim-backend/--render-backend` (auto|cpu|gpu,
+        auto|none|cpu|gpu), with no `auto` left: they are recorded with the run's device. A task
+        that simulates on the CPU only (the default) accepts cpu/auto and its own rendering, and
+        returns {}; anything else is a UserError naming the choices."""
+        from harness.errors import UserError
+
+        if sim_backend not in ("auto", "cpu"):
+            raise UserError(f"--sim-backend {sim_backend}: task {self.name!r} simulates on the CPU only (valid: auto, cpu)")
+        if render_backend != "auto":
+            raise UserError(f"--render-backend {render_backend}: task {self.name!r} chooses its own rendering (valid: auto)")
+        return {}
+
+    def make_vector_env(self, horizon: int, num_envs: int, **options: Any) -> gym.vector.VectorEnv | None:
+        """The task's own vectorised environment of `num_envs` copies (e.g. a simulator batched on
+        the GPU), or None: the harness then builds a SyncVectorEnv/AsyncVectorEnv over `make_env`."""
+        return None
+
     def goal_view(self, env: gym.Env) -> gym.Env:
         """A goal-conditioned view (dict obs observation/achieved_goal/desired_goal, with a
         vectorised `compute_reward`) for HER-style methods. Not every task offers one."""

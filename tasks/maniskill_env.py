@@ -161,6 +161,34 @@ def rgbd_image(sensor_data: Mapping[str, Any], camera: str) -> np.ndarray:
     return np.concatenate([rgb, np.clip(depth, 0.0, 1.0)], axis=-1).transpose(2, 0, 1)
 
 
+def make_ms_env(
+    env_id: str, horizon: int, obs_mode: str, control_mode: str, sim_backend: str, render_backend: str | None, make_kwargs: Mapping[str, Any] | None, num_envs: int = 1
+) -> gym.Env:
+    """ManiSkill's own environment (`num_envs` scenes; state_dict or rgbd observations at
+    IMAGE_SIZE), its TimeLimit at `horizon`. Rendering None: cpu for rgbd, none for state."""
+    if render_backend is None:
+        render_backend = "cpu" if obs_mode == "rgbd" else "none"
+    kwargs = dict(make_kwargs or {})
+    if obs_mode == "rgbd":
+        kwargs.setdefault("sensor_configs", {"width": IMAGE_SIZE, "height": IMAGE_SIZE})
+    if num_envs != 1:
+        kwargs["num_envs"] = num_envs
+    try:
+        return gym.make(
+            env_id,
+            obs_mode="state_dict" if obs_mode == "state" else "rgbd",
+            control_mode=control_mode,
+            sim_backend=sim_backend,
+            render_backend=render_backend,
+            max_episode_steps=horizon,
+            **kwargs,
+        )
+    except RuntimeError as exc:
+        if "rendering device" in str(exc):
+            raise UserError(VULKAN_FIX.format(error=str(exc).strip().splitlines()[0], icd="")) from None
+        raise
+
+
 class ManiSkillEnv(gym.Env):
     """A ManiSkill task behind the harness's task contract (see module docstring)."""
 
@@ -192,25 +220,7 @@ class ManiSkillEnv(gym.Env):
         self.control_mode = control_mode
         self.camera = camera
         self._stage_fn = stage_fn
-        if render_backend is None:
-            render_backend = "cpu" if obs_mode == "rgbd" else "none"
-        kwargs = dict(make_kwargs or {})
-        if obs_mode == "rgbd":
-            kwargs.setdefault("sensor_configs", {"width": IMAGE_SIZE, "height": IMAGE_SIZE})
-        try:
-            self.ms_env = gym.make(
-                env_id,
-                obs_mode="state_dict" if obs_mode == "state" else "rgbd",
-                control_mode=control_mode,
-                sim_backend=sim_backend,
-                render_backend=render_backend,
-                max_episode_steps=self.horizon,
-                **kwargs,
-            )
-        except RuntimeError as exc:
-            if "rendering device" in str(exc):
-                raise UserError(VULKAN_FIX.format(error=str(exc).strip().splitlines()[0], icd="")) from None
-            raise
+        self.ms_env = make_ms_env(env_id, self.horizon, obs_mode, control_mode, sim_backend, render_backend, make_kwargs)
         self.ms = self.ms_env.unwrapped  # the ManiSkill BaseEnv: privileged state for stages and experts
         # ManiSkill resets once while it is constructed and keeps that observation: use it for the
         # layout instead of resetting (and, for rgbd, rendering: ~10 s with lavapipe) again

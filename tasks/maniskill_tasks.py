@@ -1,4 +1,5 @@
-"""The ManiSkill task suite (ManiSkill 3, CPU simulation): the paper's PickCube, PickYCB,
+"""The ManiSkill task suite (ManiSkill 3; CPU simulation by default, `--sim-backend gpu` for
+ManiSkill's GPU PhysX, untested here): the paper's PickCube, PickYCB,
 StackCube and TurnFaucet, plus the asset-free RotateValve and PegInsertionSide, which exercise
 the same rare phases (initiating rotation, precise alignment) without downloads.
 
@@ -7,6 +8,12 @@ proprioception + one 128x128 RGB-D camera (the paper's observations; layout in
 tasks/maniskill_env.py and tasks/MANISKILL.md). `make_env(horizon, obs_mode=...)` also takes
 the mode directly. Importing this module does not import ManiSkill (3 s, and it may be absent):
 that happens in `check_available()` / `make_env()`.
+
+`sim_options(sim_backend, render_backend)` resolves `harness run --sim-backend auto|cpu|gpu`
+and `--render-backend auto|none|cpu|gpu` (auto: gpu where CUDA is available; rendering auto:
+none for state observations, the sim backend's device for rgbd) into `make_env` options;
+`make_vector_env(horizon, num_envs, sim_backend="gpu", ...)` gives ManiSkill's own batched
+GPU environment (tasks/maniskill_vector_env.py) and None on the CPU backend.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from harness.errors import UserError
 from harness.registry import register_task
 from harness.task_api import ExpertPolicy, Task
 from tasks import maniskill_stages as stages
+from tasks import maniskill_stages_batched as batched_stages
 
 RGBD_IMAGE_SHAPE = (4, 128, 128)  # r, g, b, depth of one 128x128 camera (tasks/maniskill_env.py)
 
@@ -34,7 +42,28 @@ class ManiSkillTask(Task):
     camera: str = "base_camera"
     make_kwargs: dict[str, Any] = {}
     stage_fn = staticmethod(stages.pick_cube_stage)
+    batched_stage_fn = staticmethod(batched_stages.pick_cube_stages)  # per env of a batched env
     action_noise_scale = 0.5  # 0.1 m (0.1 rad) per action unit, twice robosuite's 0.05 m
+
+    def sim_options(self, sim_backend: str = "cpu", render_backend: str = "auto") -> dict[str, Any]:
+        import torch
+
+        cuda = torch.cuda.is_available()
+        sim = ("gpu" if cuda else "cpu") if sim_backend == "auto" else sim_backend
+        if sim not in ("cpu", "gpu"):
+            raise UserError(f"--sim-backend {sim_backend}: unknown (valid: auto, cpu, gpu)")
+        if sim == "gpu" and not cuda:
+            raise UserError(f"--sim-backend gpu: task {self.name!r} would simulate on ManiSkill's GPU PhysX and no CUDA device is available here (valid: auto, cpu)")
+        render = render_backend
+        if render == "auto":
+            render = "none" if self.obs_mode == "state" else sim
+        if render not in ("none", "cpu", "gpu"):
+            raise UserError(f"--render-backend {render_backend}: unknown (valid: auto, none, cpu, gpu)")
+        if render == "gpu" and not cuda:
+            raise UserError("--render-backend gpu: no CUDA device is available here (valid: auto, none, cpu)")
+        if render == "none" and self.obs_mode == "rgbd":
+            raise UserError(f"--render-backend none: task {self.name!r} observes camera images (valid: auto, cpu, gpu)")
+        return {"sim_backend": sim, "render_backend": render}
 
     def check_available(self) -> None:
         from tasks.maniskill_env import check_maniskill
@@ -57,6 +86,32 @@ class ManiSkillTask(Task):
             control_mode=self.control_mode,
             camera=self.camera,
             sim_backend=options.get("sim_backend", "cpu"),
+            render_backend=options.get("render_backend"),
+            make_kwargs=self.make_kwargs,
+        )
+
+    def make_vector_env(self, horizon: int, num_envs: int, **options: Any) -> gym.vector.VectorEnv | None:
+        """ManiSkill's own batch of `num_envs` scenes on the GPU (one PhysX GPU simulation),
+        behind the gymnasium VectorEnv API; None for the CPU backend or one env (the harness
+        then vectorises `make_env`). Untested: no GPU was at hand where this was written."""
+        unknown = sorted(set(options) - {"obs_mode", "sim_backend", "render_backend"})
+        if unknown:
+            raise UserError(f"task {self.name!r}: unknown option(s) {unknown} (valid: obs_mode, sim_backend, render_backend)")
+        if num_envs <= 1 or options.get("sim_backend", "cpu") != "gpu":
+            return None
+        from tasks.maniskill_env import check_maniskill
+        from tasks.maniskill_vector_env import ManiSkillVectorEnv
+
+        check_maniskill(self.env_id, self.name)
+        return ManiSkillVectorEnv(
+            self.env_id,
+            horizon,
+            num_envs,
+            self.batched_stage_fn,
+            obs_mode=options.get("obs_mode", self.obs_mode),
+            control_mode=self.control_mode,
+            camera=self.camera,
+            sim_backend="gpu",
             render_backend=options.get("render_backend"),
             make_kwargs=self.make_kwargs,
         )
@@ -109,6 +164,7 @@ class PickYCBTask(ManiSkillTask):
     env_id = "PickSingleYCB-v1"
     stage_names = stages.PICK_STAGES
     stage_fn = staticmethod(stages.pick_ycb_stage)
+    batched_stage_fn = staticmethod(batched_stages.pick_ycb_stages)
     default_horizon = 100
 
     def make_expert(self) -> ExpertPolicy:
@@ -126,6 +182,7 @@ class StackCubeTask(ManiSkillTask):
     make_kwargs = {"robot_uids": "panda"}
     stage_names = stages.STACK_STAGES
     stage_fn = staticmethod(stages.stack_cube_stage)
+    batched_stage_fn = staticmethod(batched_stages.stack_cube_stages)
     default_horizon = 100  # ManiSkill's is 50; the expert needs 35-55 steps
 
     def make_expert(self) -> ExpertPolicy:
@@ -142,6 +199,7 @@ class TurnFaucetTask(ManiSkillTask):
     env_id = "TurnFaucet-v1"
     stage_names = stages.FAUCET_STAGES
     stage_fn = staticmethod(stages.turn_faucet_stage)
+    batched_stage_fn = staticmethod(batched_stages.turn_faucet_stages)
     default_horizon = 200
 
     def make_expert(self) -> ExpertPolicy:
@@ -159,6 +217,7 @@ class PegInsertionTask(ManiSkillTask):
     env_id = "PegInsertionSide-v1"
     stage_names = stages.PEG_STAGES
     stage_fn = staticmethod(stages.peg_insertion_stage)
+    batched_stage_fn = staticmethod(batched_stages.peg_insertion_stages)
     default_horizon = 200  # ManiSkill's is 100; the expert needs 50-115 steps
 
     def make_expert(self) -> ExpertPolicy:
@@ -179,6 +238,7 @@ class RotateValveTask(ManiSkillTask):
     control_mode = "pd_joint_delta_pos"
     stage_names = stages.VALVE_STAGES
     stage_fn = staticmethod(stages.rotate_valve_stage)
+    batched_stage_fn = staticmethod(batched_stages.rotate_valve_stages)
     default_horizon = 150  # ManiSkill's is 80; the expert needs 50-125 steps (one or two push strokes), 131 at most with noise
 
     def make_expert(self) -> ExpertPolicy:

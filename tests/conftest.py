@@ -3,6 +3,9 @@ import os
 import pytest
 
 os.environ.setdefault("HARNESS_QUIET", "1")
+# small models on a shared 2-core CI machine: one torch thread per run (the derived default,
+# cores / jobs at once, would give a single run both cores; tests/test_threads_per_job.py unsets this)
+os.environ.setdefault("HARNESS_TORCH_THREADS", "1")
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -3,7 +3,6 @@ the pending jobs run on one launcher, and each ends as one JobOutcome."""
 
 from __future__ import annotations
 
-import os
 import signal
 import threading
 from collections.abc import Iterator
@@ -12,6 +11,8 @@ from pathlib import Path
 
 from rich.console import Console
 
+from harness.device_options import DEVICES, DeviceOptions
+from harness.device_segments import recorded_segments
 from harness.errors import UserError, unknown_choice
 from harness.launch.job_file import JobFile, default_imports, run_job
 from harness.launch.outcomes import (
@@ -24,7 +25,8 @@ from harness.launch.outcomes import (
     outcomes_table,
     resumable_table,
 )
-from harness.launch.slurm import SlurmOptions
+from harness.launch.slurm import SlurmOptions, check_slurm_device
+from harness.launch.threads_per_job import available_cores, threads_per_job
 from harness.spec import RunSpec
 from harness.store import DONE, RUNNING, RunStore
 
@@ -32,10 +34,7 @@ LAUNCHERS = ("local", "slurm", "ray")
 
 
 def default_workers() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:
-        return max(1, os.cpu_count() or 1)
+    return available_cores()
 
 
 def check_launcher(launcher: str, workers: int | None) -> None:
@@ -76,6 +75,9 @@ def launch_jobs(
     slurm: SlurmOptions | None = None,
     ray_address: str | None = None,
     ray_cpus_per_job: float = 1.0,
+    ray_gpus_per_job: float | None = None,
+    options: DeviceOptions | None = None,
+    threads: int | None = None,
     console: Console | None = None,
     show_progress: bool = True,
 ) -> list[JobOutcome]:
@@ -85,7 +87,10 @@ def launch_jobs(
     after printing which runs are resumable when `console` is given.
 
     `imports`: modules every worker imports first (plugins registering methods/tasks; default
-    $HARNESS_IMPORTS). A script calling this with the local launcher needs the usual
+    $HARNESS_IMPORTS). `options`: determinism, sim backends, device changes on resume
+    (harness/device_options.py); `threads`: torch threads per job (default: derived, see
+    threads_per_job.py); `ray_gpus_per_job`: GPUs (or a fraction) Ray reserves per job (default:
+    1 for --device cuda, and for auto on a cluster with GPUs). A script calling this with the local launcher needs the usual
     `if __name__ == "__main__":` guard: pool workers start by re-importing the main module.
     """
     check_launcher(launcher, workers)
@@ -93,15 +98,20 @@ def launch_jobs(
         from harness.runner import resolve_device
 
         resolve_device(device)  # one-line error for --device cuda without CUDA, before anything runs
-    elif device not in ("auto", "cpu", "cuda"):
-        raise UserError(f"unknown device {device!r} (valid: auto, cpu, cuda)")
+    elif device not in DEVICES:
+        raise UserError(f"unknown device {device!r} (valid: {', '.join(DEVICES)})")
+    options = options or DeviceOptions()
+    options.check()
+    if launcher == "slurm":
+        check_slurm_device(slurm or SlurmOptions(), device)
     results = Path(results).resolve()
     imports = default_imports() if imports is None else list(imports)
-    job_env = {"HARNESS_QUIET": "1", "HARNESS_TORCH_THREADS": str(_torch_threads(launcher, slurm, ray_cpus_per_job))}
-    outcomes, pending = _job_files(specs, launcher, results, data_dir, device, command, dataset_path, imports, job_env)
+    n_threads = job_threads(specs, results, launcher, workers, slurm, ray_cpus_per_job, threads)
+    job_env = {"HARNESS_QUIET": "1", "HARNESS_TORCH_THREADS": str(n_threads)}
+    outcomes, pending = _job_files(specs, launcher, results, data_dir, device, command, dataset_path, imports, job_env, options)
     try:
         with sigterm_as_interrupt():
-            for outcome in _run_pending(pending, len(specs), launcher, workers, results, imports, slurm, ray_address, ray_cpus_per_job, show_progress):
+            for outcome in _run_pending(pending, len(specs), launcher, workers, results, imports, slurm, ray_address, (ray_cpus_per_job, ray_gpus_per_job, device), show_progress):
                 outcomes[outcome.run_id] = outcome
     except LaunchInterrupted as stop:
         for outcome in stop.outcomes:
@@ -116,13 +126,11 @@ def launch_jobs(
     return [outcomes[s.run_id] for s in specs]
 
 
-def _torch_threads(launcher: str, slurm: SlurmOptions | None, ray_cpus_per_job: float) -> int:
-    """Torch threads per job: Slurm's cpus per task, Ray's cpus per job, else 1."""
-    if launcher == "slurm":
-        return (slurm or SlurmOptions()).cpus_per_task
-    if launcher == "ray":
-        return max(1, int(ray_cpus_per_job))
-    return 1
+def job_threads(specs: list[RunSpec], results: Path | str, launcher: str, workers: int | None, slurm: SlurmOptions | None, ray_cpus_per_job: float, requested: int | None) -> int:
+    """Torch threads each job of this launch gets (threads_per_job.py), from the jobs left to run."""
+    store = RunStore(results)
+    todo = sum(1 for spec in specs if store.folder(spec).state() not in (DONE, RUNNING))
+    return threads_per_job(launcher, todo, workers, slurm_cpus=(slurm or SlurmOptions()).cpus_per_task, ray_cpus=ray_cpus_per_job, requested=requested)
 
 
 def _job_files(
@@ -135,6 +143,7 @@ def _job_files(
     dataset_path: Path | str | None,
     imports: list[str],
     env: dict[str, str],
+    options: DeviceOptions,
 ) -> tuple[dict[str, JobOutcome], list[tuple[Path, JobFile]]]:
     """Outcomes of the specs that are done or running elsewhere (skipped), and a written job file for each other spec."""
     store = RunStore(results)
@@ -145,7 +154,9 @@ def _job_files(
         state = folder.state()
         if state == DONE:
             summary = folder.read_json(folder.summary_file) or {}
-            outcomes[spec.run_id] = JobOutcome(spec.run_id, SKIPPED, "already done", str(folder.path), summary.get("final_success_once"), summary.get("wall_s"), launcher=launcher)
+            segments = recorded_segments(folder)
+            device_done = str(segments[-1].get("device", "")) if segments else ""
+            outcomes[spec.run_id] = JobOutcome(spec.run_id, SKIPPED, "already done", str(folder.path), summary.get("final_success_once"), summary.get("wall_s"), launcher=launcher, device=device_done)
             continue
         if state == RUNNING:
             pid = folder.status().get("pid")
@@ -160,6 +171,7 @@ def _job_files(
             dataset_path=str(Path(dataset_path).resolve()) if dataset_path else None,
             imports=imports,
             env=env,
+            options=options.to_dict(),
         )
         pending.append((job.write(), job))
     return outcomes, pending
@@ -174,7 +186,7 @@ def _run_pending(
     imports: list[str],
     slurm: SlurmOptions | None,
     ray_address: str | None,
-    ray_cpus_per_job: float,
+    ray_resources: tuple[float, float | None, str],
     show_progress: bool,
 ) -> list[JobOutcome]:
     """Run the pending jobs on `launcher`; one job on the local launcher runs in this process."""
@@ -202,4 +214,5 @@ def _run_pending(
             return run_slurm(pending, slurm or SlurmOptions(), workers, progress, results)
         from harness.launch.ray_launcher import run_ray
 
-        return run_ray(pending, ray_address, workers, ray_cpus_per_job, progress)
+        cpus, gpus, device = ray_resources
+        return run_ray(pending, ray_address, workers, cpus, progress, gpus_per_job=gpus, device=device)

@@ -1,7 +1,8 @@
 """A job is a pure function of its job file: `python -m harness.launch.job_file JOB.json`.
 
 A job file holds the RunSpec (RunSpec.to_dict) and where to run it: results folder, dataset
-cache, device, the command that made it, extra modules to import (plugins, test tasks) and
+cache, device and the device options (determinism, sim backends, device changes on resume:
+harness/device_options.py), the command that made it, extra modules to import (plugins, test tasks) and
 environment variables for the worker (HARNESS_QUIET, HARNESS_TORCH_THREADS). Running it twice
 is safe: the run folder's lock refuses a second concurrent run, a finished run is skipped and a
 partial one resumes from its checkpoint, so any launcher (process pool, Slurm requeue, Ray
@@ -48,6 +49,7 @@ class JobFile:
     dataset_path: str | None = None
     imports: list[str] = field(default_factory=list)
     env: dict[str, str] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)  # DeviceOptions.to_dict()
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -60,6 +62,7 @@ class JobFile:
             "dataset_path": self.dataset_path,
             "imports": list(self.imports),
             "env": dict(self.env),
+            "options": dict(self.options),
         }
 
     @classmethod
@@ -75,6 +78,7 @@ class JobFile:
             dataset_path=data.get("dataset_path"),
             imports=list(data.get("imports") or []),
             env={str(k): str(v) for k, v in (data.get("env") or {}).items()},
+            options=dict(data.get("options") or {}),
         )
 
     @classmethod
@@ -155,6 +159,7 @@ def install_stop_handlers(sigint: bool = True) -> None:
 def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply_env: bool = True) -> JobOutcome:
     """Run one job to an outcome. Failures (the method raising, a bad dataset, ...) become a
     failed outcome with the reason; only an interruption or a SystemExit escapes as an exception."""
+    from harness.device_options import DeviceOptions
     from harness.runner import run_one
 
     spec = job.spec
@@ -174,6 +179,8 @@ def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply
                 job.command,
                 dataset_path=Path(job.dataset_path) if job.dataset_path else None,
                 show_progress=show_progress,
+                options=DeviceOptions.from_dict(job.options),
+                torch_threads=int(job.env["HARNESS_TORCH_THREADS"]) if "HARNESS_TORCH_THREADS" in job.env else None,
             )
     except JobInterrupted as exc:
         return outcome_from_folder(spec, job.results, launcher, f"interrupted ({exc})")
@@ -186,7 +193,7 @@ def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply
     summary = outcome.summary or {}
     state = DONE_NOW if outcome.state == "done" else SKIPPED
     reason = outcome.reason if state == SKIPPED else ""
-    return JobOutcome(spec.run_id, state, reason, str(outcome.folder), summary.get("final_success_once"), summary.get("wall_s"), host, os.getpid(), launcher)
+    return JobOutcome(spec.run_id, state, reason, str(outcome.folder), summary.get("final_success_once"), summary.get("wall_s"), host, os.getpid(), launcher, device=outcome.device)
 
 
 def run_job_file(path: Path | str, launcher: str = "") -> JobOutcome:

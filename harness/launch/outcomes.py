@@ -36,6 +36,7 @@ class JobOutcome:
     pid: int | None = None
     launcher: str = ""
     attempts: int = 1
+    device: str = ""  # cpu / cuda: what the run resolved --device to ("" when it never started)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -60,16 +61,18 @@ def outcome_from_folder(spec: RunSpec, results: Path | str, launcher: str, reaso
     folder = RunStore(results).folder(spec)
     state = folder.state()
     status = folder.status()
+    segments = status.get("segments") if isinstance(status.get("segments"), list) else []
+    device = str(segments[-1].get("device", "")) if segments and isinstance(segments[-1], dict) else ""
     if state == DONE:
         summary = folder.read_json(folder.summary_file) or {}
-        return JobOutcome(spec.run_id, DONE_NOW, "", str(folder.path), summary.get("final_success_once"), summary.get("wall_s"), status.get("host", ""), status.get("pid"), launcher)
+        return JobOutcome(spec.run_id, DONE_NOW, "", str(folder.path), summary.get("final_success_once"), summary.get("wall_s"), status.get("host", ""), status.get("pid"), launcher, device=device)
     if state == NEW:
         return JobOutcome(spec.run_id, NOT_STARTED, reason or "not started", str(folder.path), launcher=launcher)
     if state == RUNNING:
         return JobOutcome(spec.run_id, INTERRUPTED, reason or "still running in a process the launcher lost track of", str(folder.path), launcher=launcher)
     resumable = "resumes from its last checkpoint" if folder.last_checkpoint.exists() or folder.backup_checkpoint.exists() else "restarts (no checkpoint yet)"
     detail = reason or status.get("reason") or "stopped"
-    return JobOutcome(spec.run_id, INTERRUPTED, f"{detail}; {resumable}", str(folder.path), host=status.get("host", ""), pid=status.get("pid"), launcher=launcher)
+    return JobOutcome(spec.run_id, INTERRUPTED, f"{detail}; {resumable}", str(folder.path), host=status.get("host", ""), pid=status.get("pid"), launcher=launcher, device=device)
 
 
 def count_states(outcomes: Iterable[JobOutcome]) -> dict[str, int]:
@@ -111,8 +114,8 @@ def outcomes_table(outcomes: list[JobOutcome], title: str | None = None, width: 
     rows = []
     for o in outcomes:
         ran_on = f"{o.launcher}:{o.host}" if o.host else o.launcher
-        rows.append([escape(o.run_id), f"[{style.get(o.state, '')}]{o.state}[/]", _fmt(o.final_success_once, 2), _fmt(o.wall_s, 1), escape(ran_on), escape(o.reason)])
-    return name_table(title or f"{len(outcomes)} job(s): {summary}", "run id", ("outcome", "final success_once", "wall s", "ran on", "reason"), rows, width, whole=("outcome", "ran on"))
+        rows.append([escape(o.run_id), f"[{style.get(o.state, '')}]{o.state}[/]", _fmt(o.final_success_once, 2), _fmt(o.wall_s, 1), o.device or "-", escape(ran_on), escape(o.reason)])
+    return name_table(title or f"{len(outcomes)} job(s): {summary}", "run id", ("outcome", "final success_once", "wall s", "device", "ran on", "reason"), rows, width, whole=("outcome", "device", "ran on"))
 
 
 def resumable_table(outcomes: list[JobOutcome]) -> Table:

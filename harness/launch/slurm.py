@@ -2,11 +2,15 @@
 
 Options come from a profile `launchers/slurm_<name>.yaml` (or any YAML path) and/or the
 command line (which wins): partition, timeout_min, cpus_per_task, mem_gb, gpus_per_node,
-account, qos, constraint, setup (shell lines run before each task, e.g. `module load ...`,
+gres (a generic resource string, e.g. `gpu:a100:1`, for clusters that want `--gres` rather than
+`--gpus-per-node`), account, qos, constraint, setup (shell lines run before each task, e.g. `module load ...`,
 `source .venv/bin/activate`), additional (any other sbatch option), max_requeues, folder
 (submitit's logs and pickles; default <results>/_launch/slurm) and cluster (`slurm`; `local`
 runs the same array as local processes through submitit's local backend, for testing; `debug`
 runs in-process). `--workers N` is the array's parallelism (`%N`).
+`--device cuda` with a profile that requests no GPU (neither gpus_per_node nor gres, nor a
+gres/gpus key under `additional`) is a one-line error: the task would land on a node without one.
+Slurm allocates whole GPUs; `cpus_per_task` is also each job's torch threads.
 
 Preemption and timeouts: each task is a `submitit.helpers.Checkpointable`; on the USR2 signal
 Slurm sends before preempting or timing out a task, submitit calls `checkpoint()`, which
@@ -46,6 +50,7 @@ class SlurmOptions:
     cpus_per_task: int = 1
     mem_gb: float | None = 4.0
     gpus_per_node: int = 0
+    gres: str | None = None
     account: str | None = None
     qos: str | None = None
     constraint: str | None = None
@@ -134,6 +139,8 @@ def make_executor(options: SlurmOptions, folder: Path, array_parallelism: int | 
         params["mem_gb"] = float(options.mem_gb)
     if options.gpus_per_node:
         params["gpus_per_node"] = int(options.gpus_per_node)
+    if options.gres:
+        params["slurm_gres"] = str(options.gres)
     if options.partition:
         params["slurm_partition"] = options.partition
     if array_parallelism:
@@ -146,6 +153,15 @@ def make_executor(options: SlurmOptions, folder: Path, array_parallelism: int | 
         params["slurm_additional_parameters"] = additional
     executor.update_parameters(**params)
     return executor
+
+
+def requests_gpu(options: SlurmOptions) -> bool:
+    return bool(options.gpus_per_node) or bool(options.gres) or any(k in options.additional for k in ("gres", "gpus", "gpus_per_node", "gpus-per-node"))
+
+
+def check_slurm_device(options: SlurmOptions, device: str) -> None:
+    if device == "cuda" and not requests_gpu(options):
+        raise UserError("--device cuda with --launcher slurm: the Slurm profile requests no GPU (set gpus_per_node: 1 or gres: gpu:1 in it, or pass --slurm-gpus 1; launchers/README.md)")
 
 
 def _failure_reason(exc: BaseException) -> str:
