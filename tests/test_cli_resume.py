@@ -76,3 +76,58 @@ def test_two_processes_with_different_hash_seeds_write_the_same_records(referenc
     ref_summary = json.loads((_folder(ref_results, "e2dt") / "summary.json").read_text())
     summary = json.loads((_folder(tmp_path / "again", "e2dt") / "summary.json").read_text())
     assert {k: v for k, v in summary.items() if k != "wall_s"} == {k: v for k, v in ref_summary.items() if k != "wall_s"}
+
+
+def test_deterministic_mode_run_again_gives_the_same_records(reference, tmp_path):
+    """`--deterministic` (the CPU default, given explicitly here): a second process writes the
+    reference run's records exactly, and the run says it ran deterministic on the CPU."""
+    ref_results, data = reference
+    again = killable_harness(*_args("e2dt", tmp_path / "det", data), "--deterministic", env=ONE_THREAD | {"PYTHONHASHSEED": "7"})
+    assert again.returncode == 0, again.stderr + again.stdout
+    assert again.stdout.splitlines()[0] == "device: cpu, deterministic, 1 torch thread(s) per job, sim backend cpu"
+    for results in (ref_results, tmp_path / "det"):
+        config = json.loads((_folder(results, "e2dt") / "config.json").read_text())
+        assert (config["device"], config["deterministic"]) == ("cpu", True)
+    _assert_same_records(_folder(ref_results, "e2dt"), _folder(tmp_path / "det", "e2dt"))
+
+
+def _auto_device(args):
+    args = list(args)
+    args[args.index("--device") + 1] = "auto"
+    return args
+
+
+def test_a_resume_on_another_device_is_refused_in_one_line_unless_allowed(reference, tmp_path):
+    """A run recorded on a CUDA node (its segment in status.json says cuda) and resumed with
+    `--device auto` where no GPU is: refused, one line, exit 2, nothing written, both before
+    the launch (the CLI) and under the run's lock (the runner, what Slurm and Ray jobs hit);
+    with --allow-device-change it resumes and keeps both segments."""
+    from harness.errors import UserError
+    from harness.runner import run_one
+    from harness.spec import RunSpec
+
+    _, data = reference
+    results = tmp_path / "results"
+    folder = _folder(results, "bc")
+    killed = killable_harness(*_args("bc", results, data), kill="evaluation:2", env=ONE_THREAD)
+    assert killed.returncode == -9, killed.stderr + killed.stdout
+    status = json.loads((folder / "status.json").read_text())
+    assert [s["device"] for s in status["segments"]] == ["cpu"]
+    status["segments"][0] |= {"device": "cuda", "gpu": "NVIDIA H100 80GB HBM3"}  # as a CUDA node records it
+    (folder / "status.json").write_text(json.dumps(status))
+    before = {name: (folder / name).read_bytes() for name in ("status.json", "config.json", "eval.csv", "log.txt")}
+
+    refused = killable_harness(*_auto_device(_args("bc", results, data)), env=ONE_THREAD)
+    lines = [line for line in refused.stderr.splitlines() if line.strip()]
+    assert refused.returncode == 2 and len(lines) == 1, refused.stderr + refused.stdout
+    assert "recorded on cuda (sim backend cpu) and would resume on cpu" in lines[0] and "--allow-device-change" in lines[0]
+    with pytest.raises(UserError, match="recorded on cuda"):
+        run_one(RunSpec("bc", "toy_reach", 0, "smoke"), results, data, device="cpu", show_progress=False)
+    assert {name: (folder / name).read_bytes() for name in before} == before
+
+    allowed = killable_harness(*_auto_device(_args("bc", results, data)), "--allow-device-change", env=ONE_THREAD)
+    assert allowed.returncode == 0, allowed.stderr + allowed.stdout
+    status = json.loads((folder / "status.json").read_text())
+    assert status["state"] == "done" and [s["device"] for s in status["segments"]] == ["cuda", "cpu"]
+    assert "device change allowed (--allow-device-change): device 'cuda' -> 'cpu'" in (folder / "log.txt").read_text()
+    assert json.loads((folder / "config.json").read_text())["device"] == "cuda"  # the device the run started on

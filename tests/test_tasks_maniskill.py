@@ -282,3 +282,73 @@ def test_rgbd_dt_smoke_run_through_the_cli(tmp_path):
     with h5py.File(logs, "r") as f:
         image = f["data/demo_0/obs/image"]
         assert image.shape[1] == 4 * 128 * 128 and image.compression == "lzf"
+
+
+def test_sim_backend_cpu_is_todays_environment(pick_env):
+    """--sim-backend cpu (the default, and what auto gives without CUDA) resolves to exactly the
+    options make_env used before the option existed: the same rollouts as the default env."""
+    import torch
+
+    task = get_task("pick_cube")
+    assert task.sim_options("cpu", "auto") == {"sim_backend": "cpu", "render_backend": "none"}
+    assert get_task("pick_cube_rgbd").sim_options("cpu", "auto") == {"sim_backend": "cpu", "render_backend": "cpu"}
+    if not torch.cuda.is_available():
+        assert task.sim_options("auto", "auto") == task.sim_options("cpu", "auto")
+    env = task.make_env(40, **task.sim_options("cpu", "auto"))
+    try:
+        for got, expected in zip(_rollout(env, seed=3, steps=8), _rollout(pick_env, seed=3, steps=8), strict=True):
+            assert got == expected if isinstance(got, list) else np.array_equal(got, expected)
+    finally:
+        env.close()
+    assert task.make_vector_env(40, 4, **task.sim_options("cpu", "auto")) is None  # the CPU backend: the harness vectorises make_env
+
+
+def test_sim_backend_gpu_without_a_gpu_is_one_line(tmp_path, capsys):
+    import torch
+
+    from harness.cli import main
+
+    if torch.cuda.is_available():
+        assert get_task("pick_cube").sim_options("gpu", "auto") == {"sim_backend": "gpu", "render_backend": "none"}
+        return
+    with pytest.raises(UserError, match="no CUDA device is available here"):
+        get_task("pick_cube").sim_options("gpu", "auto")
+    with pytest.raises(SystemExit) as exit_info:
+        main(["run", "--method", "bc", "--task", "pick_cube", "--budget", "smoke", "--sim-backend", "gpu", "--results", str(tmp_path / "res")])
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert exit_info.value.code == 2 and len(lines) == 1 and "--sim-backend gpu" in lines[0] and "valid: auto, cpu" in lines[0]
+    assert not (tmp_path / "res").exists()
+
+
+@pytest.mark.parametrize(("task_name", "steps"), [("pick_cube", 30), ("stack_cube", 45), ("rotate_valve", 40)])
+def test_batched_env_of_one_matches_the_single_env(task_name, steps):
+    """ManiSkillVectorEnv (ManiSkill's batched env behind gymnasium's VectorEnv; on the GPU it
+    holds many scenes) with a batch of one on the CPU backend: the same observations, rewards,
+    truncation, success and batched stage labels as ManiSkillEnv along the scripted expert's
+    episode; after the horizon the next step resets the batch (NEXT_STEP autoreset)."""
+    from tasks.maniskill_vector_env import ManiSkillVectorEnv
+
+    task = get_task(task_name)
+    single = task.make_env(steps, **task.sim_options("cpu", "auto"))
+    vec = ManiSkillVectorEnv(task.env_id, steps, 1, task.batched_stage_fn, obs_mode=task.obs_mode, camera=task.camera, control_mode=task.control_mode, sim_backend="cpu", render_backend="none", make_kwargs=task.make_kwargs)
+    try:
+        assert vec.single_observation_space.shape == single.observation_space.shape and vec.observation_space.shape == (1, *single.observation_space.shape)
+        obs, info = single.reset(seed=5)
+        vec_obs, vec_info = vec.reset(seed=5)
+        assert np.array_equal(vec_obs[0], obs) and vec_info["stage"][0] == info["stage"]
+        expert = task.make_expert()
+        expert.reset(single, np.random.default_rng(0))
+        stages = []
+        for _ in range(steps):
+            action = expert.act(obs, single)
+            obs, reward, _, truncated, info = single.step(action)
+            vec_obs, vec_reward, vec_terminated, vec_truncated, vec_info = vec.step(action[None])
+            assert np.array_equal(vec_obs[0], obs) and vec_reward[0] == np.float32(reward) and not vec_terminated[0] and vec_truncated[0] == truncated
+            assert (bool(vec_info["success"][0]), int(vec_info["stage"][0])) == (info["success"], info["stage"])
+            stages.append(info["stage"])
+        assert max(stages) >= 2, stages  # the comparison covered more than the first stage
+        reset_obs, rewards, _, truncations, _ = vec.step(np.zeros((1, *single.action_space.shape), dtype=np.float32))
+        assert rewards[0] == 0.0 and not truncations[0] and reset_obs.shape == vec_obs.shape
+    finally:
+        single.close()
+        vec.close()
