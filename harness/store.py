@@ -2,8 +2,10 @@
 
     <results>/<budget>/<task>/<method>/<variant>/seed<N>/
         spec.json       the RunSpec (a job is a pure function of this file)
-        config.json     the fully resolved config (defaults <- task <- budget <- --set) and budget
-        status.json     state (running / done / failed), reason, command, git commit, versions, times
+        config.json     the fully resolved config (defaults <- task <- budget <- --set) and budget,
+                        the device the run started on
+        status.json     state (running / done / failed), reason, command, git commit, versions, times,
+                        segments (the device of every process that ran it: harness/device_segments.py)
         eval.csv        one row per evaluation (protocol metrics, see harness/evaluation.py)
         train.csv       the method's training diagnostics
         selection.csv   sampler diagnostics (E²DT and its ablations)

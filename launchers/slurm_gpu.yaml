@@ -5,6 +5,6 @@ partition: gpu
 timeout_min: 720
 cpus_per_task: 4
 mem_gb: 32
-gpus_per_node: 1
+gpus_per_node: 1          # or gres: gpu:a100:1 where the cluster wants --gres (launchers/README.md)
 max_requeues: 5
 setup: []

@@ -3,10 +3,14 @@
 Every job becomes a job file (see job_file.py) and runs through one launcher:
 
 - `local` (default): a process pool on this machine (local_pool.py), `--workers` processes
-  (default: the CPU count), one torch thread each;
+  (default: the CPU count), each with cores ÷ jobs at once torch threads (threads_per_job.py;
+  `--threads-per-job N` sets it);
 - `slurm`: a submitit job array (slurm.py), options from `launchers/slurm_<profile>.yaml`
   and the command line, requeue on preemption;
-- `ray`: Ray core tasks (ray_launcher.py), on `--ray-address` / $RAY_ADDRESS or a local instance.
+- `ray`: Ray core tasks (ray_launcher.py), on `--ray-address` / $RAY_ADDRESS or a local instance,
+  booking `--ray-cpus` CPUs and `--ray-gpus` GPUs (fractions allowed) per job.
+
+GPU requests, profiles and threads are described in launchers/README.md.
 
 Finished runs are skipped before anything is launched, partial ones resume, a failing job
 never stops the others, and every job ends as one JobOutcome (outcomes.py).

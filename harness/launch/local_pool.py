@@ -2,8 +2,8 @@
 
 Workers come from a `forkserver` context whose server has imported the harness (and torch)
 once, so each worker starts in milliseconds and no worker is forked from a process that has
-run torch. Each worker gets HARNESS_QUIET=1 (no per-run bars) and HARNESS_TORCH_THREADS=1
-from its job file; the parent shows one job-level bar.
+run torch. Each worker gets HARNESS_QUIET=1 (no per-run bars) and HARNESS_TORCH_THREADS (cores ÷
+jobs at once, threads_per_job.py) from its job file; the parent shows one job-level bar.
 
 Ctrl-C (or SIGTERM to the parent): the workers ignore SIGINT; the parent sends each worker
 SIGTERM, which raises JobInterrupted inside the run (the runner records `failed:
