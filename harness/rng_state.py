@@ -2,7 +2,9 @@
 for exact resumes.
 
 The CUDA generators (dropout masks and sampling noise drawn on the GPU) are captured whenever
-CUDA is available; a checkpoint written on a CUDA node and restored on one restores them too.
+the process has used CUDA (`torch.cuda.is_initialized()`: a `--device cpu` run on a GPU node
+does not create a CUDA context just to read them; an unused generator is still as seeded, which
+the resumed process's `seed_everything` reproduces); a checkpoint written on a CUDA node and restored on one restores them too.
 Restoring a state with CUDA generators where no CUDA device exists (a resume moved to a CPU
 node, which the runner refuses unless `--allow-device-change`) restores the CPU generators only;
 a state without them restored on a CUDA node leaves the CUDA generators as seeded.
@@ -25,7 +27,7 @@ def seed_everything(seed: int) -> None:
 
 def capture_rng_state() -> dict[str, Any]:
     state: dict[str, Any] = {"python": random.getstate(), "numpy": np.random.get_state(), "torch": torch.get_rng_state()}
-    if torch.cuda.is_available():
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
         state["cuda"] = torch.cuda.get_rng_state_all()
     return state
 

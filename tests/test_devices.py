@@ -30,7 +30,7 @@ def test_rng_state_round_trip_includes_every_cuda_generator_where_available():
     seed_everything(3)
     _draws()
     state = capture_rng_state()
-    assert ("cuda" in state) == torch.cuda.is_available()
+    assert ("cuda" in state) == torch.cuda.is_available()  # _draws() used CUDA where it exists
     if torch.cuda.is_available():
         assert len(state["cuda"]) == torch.cuda.device_count()
     expected = _draws()
