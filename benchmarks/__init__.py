@@ -3,6 +3,7 @@
 bench_dpp             `bench dpp`: greedy MAP k-DPP alone, fast vs naive
 bench_sampler         `bench sampler`: one E²DT refresh stage by stage, and its share of a run
 bench_encoder         `bench encoder`: a DT update with state vs RGB-D observations
+bench_eval            `bench eval`: one evaluation one by one vs batched, 1 vs N eval workers
 expert_success        `bench expert`: a task's scripted expert, success rate and return
 maniskill_throughput  `bench maniskill_throughput`: ManiSkill env steps/s, harness adapter vs raw
 goal_agreement        `bench goal_agreement`: HER's goal reward vs robosuite's success check
@@ -10,4 +11,4 @@ goal_agreement        `bench goal_agreement`: HER's goal reward vs robosuite's s
 benchmarks/ may import harness, methods and tasks; nothing under methods/ or tasks/ imports it.
 """
 
-from benchmarks import bench_dpp, bench_encoder, bench_sampler, expert_success, goal_agreement, maniskill_throughput  # noqa: F401
+from benchmarks import bench_dpp, bench_encoder, bench_eval, bench_sampler, expert_success, goal_agreement, maniskill_throughput  # noqa: F401

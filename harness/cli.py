@@ -126,10 +126,14 @@ def run_command(
     slurm_gpus: Annotated[int | None, typer.Option(help="GPUs per Slurm job")] = None,
     ray_address: Annotated[str | None, typer.Option(help="Ray cluster address (default $RAY_ADDRESS, else a local Ray instance)")] = None,
     ray_cpus: Annotated[float, typer.Option(help="CPUs Ray reserves per job")] = 1.0,
+    eval_workers: Annotated[str, typer.Option(help="evaluation subprocesses per run: N or auto (the run's share of the cores); not part of the run id")] = "1",
+    eval_oversubscribe: Annotated[bool, typer.Option("--eval-oversubscribe", help="let eval workers × concurrent runs exceed the cores")] = False,
+    profile: Annotated[bool, typer.Option("--profile", help="time each part of every run: a table, and profile.json in the run folder")] = False,
 ) -> None:
     """Run method(s) x task(s) x seed(s): offline pretraining, online finetuning, evaluations."""
     from harness.jobs import expand_jobs, job_states
     from harness.launch import SlurmOptions, check_launcher, launch_jobs, print_outcomes
+    from harness.launch.eval_workers import parse_eval_workers
     from harness.runner import preflight, resolve_device
     from harness.writable import check_writable
 
@@ -138,6 +142,7 @@ def run_command(
     seed_text = seeds if seeds is not None else str(seed if seed is not None else 0)
     specs = expand_jobs(method, task, seed_text, budget, set_ or [], obs_mode=obs_mode)
     check_launcher(launcher, workers)
+    n_eval_workers = parse_eval_workers(eval_workers)
     if launcher == "local":
         resolve_device(device)  # slurm/ray: resolved on the node that runs the job
     slurm = (
@@ -156,8 +161,16 @@ def run_command(
     check_writable(results, "--results")
     preflight([spec for spec, state in job_states(specs, results) if state != "done"], data_dir, dataset)
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    outcomes = launch_jobs(specs, launcher, workers, results, data_dir, device, command=command, dataset_path=dataset, slurm=slurm, ray_address=ray_address, ray_cpus_per_job=ray_cpus, console=console)
+    outcomes = launch_jobs(
+        specs, launcher, workers, results, data_dir, device, command=command, dataset_path=dataset, slurm=slurm, ray_address=ray_address, ray_cpus_per_job=ray_cpus, console=console,
+        eval_workers=n_eval_workers, eval_oversubscribe=eval_oversubscribe, profile=profile,
+    )  # fmt: skip
     failed = print_outcomes(console, outcomes)
+    if profile:
+        from harness.launch import DONE_NOW
+        from harness.run_profile import print_profiles
+
+        print_profiles(console, [o.folder for o in outcomes if o.state == DONE_NOW and o.folder])
     from harness.reference_context import context_lines
 
     for line in context_lines(outcomes):

@@ -12,12 +12,16 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 
+from harness.run_profile import section
+
 
 class Policy(Protocol):
     """What the evaluator drives: a fresh episode starts with reset(); act() is deterministic.
 
     A policy that conditions on rewards (a Decision Transformer's return-to-go) may also define
     `observe(reward)`: the evaluator calls it after every step with the reward just received.
+    A policy that can act for many episodes at once defines `start_episodes(n)` as well
+    (harness/vector_evaluation.py, `BatchPolicy`); the batched evaluator then drives that.
     """
 
     def reset(self) -> None: ...
@@ -26,7 +30,8 @@ class Policy(Protocol):
 
 
 def run_episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, float]:
-    obs, info = env.reset(seed=seed)
+    with section("eval_env"):
+        obs, info = env.reset(seed=seed)
     policy.reset()
     success_once = False
     success = False
@@ -34,8 +39,10 @@ def run_episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, float]:
     length = 0
     max_stage = int(info.get("stage", 0))
     while True:
-        action = np.clip(np.asarray(policy.act(obs), dtype=np.float32), -1.0, 1.0)
-        obs, reward, terminated, truncated, info = env.step(action)
+        with section("eval_policy"):
+            action = np.clip(np.asarray(policy.act(obs), dtype=np.float32), -1.0, 1.0)
+        with section("eval_env"):
+            obs, reward, terminated, truncated, info = env.step(action)
         if hasattr(policy, "observe"):
             policy.observe(float(reward))
         total += float(reward)
@@ -50,7 +57,11 @@ def run_episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, float]:
 
 def evaluate(env: gym.Env, policy: Policy, seeds: list[int]) -> dict[str, float]:
     """Mean of each metric over the episodes reset with `seeds` (plus return_std)."""
-    episodes = [run_episode(env, policy, s) for s in seeds]
+    return summarise_episodes([run_episode(env, policy, s) for s in seeds])
+
+
+def summarise_episodes(episodes: list[dict[str, float]]) -> dict[str, float]:
+    """The evaluation row's metrics from the per-episode ones, in seed order."""
     metrics = {key: float(np.mean([e[key] for e in episodes])) for key in episodes[0]}
     metrics["return_std"] = float(np.std([e["return"] for e in episodes]))
     metrics["episodes"] = float(len(episodes))

@@ -31,10 +31,12 @@ import numpy as np
 from harness.budget import Budget
 from harness.csv_log import CsvLog
 from harness.dataset import OfflineDataset
-from harness.evaluation import Policy, evaluate
+from harness.evaluation import Policy
 from harness.rng_state import capture_rng_state, restore_rng_state
+from harness.run_profile import section
 from harness.spec import RunSpec
 from harness.store import RunFolder
+from harness.vector_evaluation import Evaluator
 
 TRAIN_RESET_SEED_BASE = 1_000_000  # training episode j of run seed s resets with base * (s + 1) + j
 
@@ -65,13 +67,15 @@ class CountingEnv(gym.Wrapper):
         if seed is None:
             seed = TRAIN_RESET_SEED_BASE * (self._ctx.spec.seed + 1) + self._ctx.train_episodes
             self._ctx.train_episodes += 1
-        return self.env.reset(seed=seed, options=options)
+        with section("online_env"):
+            return self.env.reset(seed=seed, options=options)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         if self._ctx.env_steps >= self._ctx.budget.online_steps:
             raise BudgetExhausted(f"online env-step budget {self._ctx.budget.online_steps} is spent")
         self._ctx.env_steps += 1
-        obs, reward, terminated, truncated, info = self.env.step(action)
+        with section("online_env"):
+            obs, reward, terminated, truncated, info = self.env.step(action)
         self._ctx.on_env_step()
         return obs, reward, terminated, truncated, info
 
@@ -91,6 +95,8 @@ class TrainContext:
         on_progress: Callable[[TrainContext], None] | None = None,
         goal_view: Callable[[gym.Env], gym.Env] | None = None,
         checkpoint_every_s: float = 60.0,
+        eval_vector_factory: Callable[[int], gym.vector.VectorEnv] | None = None,
+        eval_workers: int = 1,
     ) -> None:
         self.spec = spec
         self.config = config
@@ -100,8 +106,8 @@ class TrainContext:
         self.folder = folder
         self.device = device
         self._env_factory = env_factory
-        self._eval_env_factory = eval_env_factory
-        self._eval_env: gym.Env | None = None
+        # batched policies are evaluated over eval_vector_factory(num_envs), others one by one
+        self._evaluator = Evaluator(eval_env_factory, eval_vector_factory, eval_workers)
         self._on_progress = on_progress
         self._goal_view = goal_view
         self.checkpoint_every_s = checkpoint_every_s
@@ -147,10 +153,9 @@ class TrainContext:
         points = self.budget.eval_points()
         while self.evals_done + 1 < len(points) and self.env_steps >= points[self.evals_done + 1]:
             self.evals_done += 1
-        if self._eval_env is None:
-            self._eval_env = self._eval_env_factory()
         started = time.monotonic()
-        metrics = evaluate(self._eval_env, policy, self.budget.eval_seeds())
+        with section("eval_other"):
+            metrics = self._evaluator.evaluate(policy, self.budget.eval_seeds())
         row = {
             "env_steps": points[self.evals_done],
             "env_steps_actual": self.env_steps,
@@ -165,7 +170,8 @@ class TrainContext:
             "eval_wall_s": round(time.monotonic() - started, 3),
             "wall_s": round(self.wall_s, 3),
         }
-        self.logs["eval"].append(row)
+        with section("records"):
+            self.logs["eval"].append(row)
         self.evals_done += 1
         self.log(f"eval @ {row['env_steps']} env steps: success_once={row['success_once']:.2f} return={row['return']:.2f}")
         self._progress()
@@ -173,14 +179,16 @@ class TrainContext:
 
     # records
     def log_train(self, **row: Any) -> None:
-        self.logs["train"].append({"env_steps": self.env_steps, "wall_s": round(self.wall_s, 3)} | row)
+        with section("records"):
+            self.logs["train"].append({"env_steps": self.env_steps, "wall_s": round(self.wall_s, 3)} | row)
 
     def log_selection(self, **row: Any) -> None:
-        self.logs["selection"].append({"env_steps": self.env_steps, "wall_s": round(self.wall_s, 3)} | row)
+        with section("records"):
+            self.logs["selection"].append({"env_steps": self.env_steps, "wall_s": round(self.wall_s, 3)} | row)
 
     def log(self, message: str) -> None:
         stamp = datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
-        with self.folder.log_file.open("a") as handle:
+        with section("records"), self.folder.log_file.open("a") as handle:
             handle.write(f"{stamp} {message}\n")
 
     # progress
@@ -212,7 +220,8 @@ class TrainContext:
             "log_rows": {name: log.rows for name, log in self.logs.items()},
             "rng": capture_rng_state(),
         }
-        self.folder.save_checkpoint({"harness": harness_state, "method": method_state})
+        with section("checkpoints"):
+            self.folder.save_checkpoint({"harness": harness_state, "method": method_state})
         self._last_checkpoint = time.monotonic()
         self.log(f"checkpoint at offline step {self.offline_step}, env step {self.env_steps}")
 
@@ -235,8 +244,7 @@ class TrainContext:
         return bundle["method"]
 
     def close(self) -> None:
-        if self._eval_env is not None:
-            self._eval_env.close()
+        self._evaluator.close()
 
 
 class Method:

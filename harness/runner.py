@@ -29,10 +29,12 @@ from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs, 
 from harness.progress import progress_bar
 from harness.registry import get_method, get_task
 from harness.rng_state import seed_everything
+from harness.run_profile import profiling, section
 from harness.simulator_log import route_mujoco_log
 from harness.spec import RunSpec
 from harness.store import DONE, PARTIAL, RUNNING, RunFolder, RunStore
 from harness.task_api import Task
+from harness.vector_evaluation import make_eval_vector_env
 
 
 @dataclass
@@ -103,10 +105,39 @@ def run_one(
     dataset_path: Path | None = None,
     checkpoint_every_s: float | None = None,
     show_progress: bool = True,
+    eval_workers: int = 1,
+    profile: bool = False,
+) -> RunOutcome:
+    """`eval_workers`: subprocesses of the batched evaluator (1: in this process); `profile`:
+    write profile.json (harness/run_profile.py). Neither is part of the run id: they change how
+    fast the records are made, not the records."""
+    with profiling(profile) as run_profile:
+        outcome = _run_one(spec, results, data_dir, device, command, dataset_path, checkpoint_every_s, show_progress, eval_workers)
+        if run_profile is not None and outcome.state == "done":
+            resumed = bool(RunStore(results).folder(spec).status().get("resumed_at"))
+            write_json_atomic(outcome.folder / PROFILE_FILE, run_profile.to_dict(run_id=spec.run_id, eval_workers=eval_workers, resumed=resumed))
+    return outcome
+
+
+PROFILE_FILE = "profile.json"
+
+
+def _run_one(
+    spec: RunSpec,
+    results: Path | str,
+    data_dir: Path | None,
+    device: str,
+    command: str,
+    dataset_path: Path | None,
+    checkpoint_every_s: float | None,
+    show_progress: bool,
+    eval_workers: int,
 ) -> RunOutcome:
     # --- validation: nothing is written before all of this passes
     if checkpoint_every_s is None:
         checkpoint_every_s = float(os.environ.get("HARNESS_CHECKPOINT_EVERY_S", "60"))
+    if eval_workers < 1:
+        raise UserError(f"--eval-workers {eval_workers}: must be >= 1 (or auto)")
     method_cls, task, budget, config, device = _resolve_run(spec, device)
     folder = RunStore(results).folder(spec)
     state = folder.state()
@@ -116,7 +147,8 @@ def run_one(
         raise UserError(f"run {spec.run_id} is being run by another process right now")
     task.check_available()
     horizon = budget.horizon_for(task.name, task.default_horizon)
-    dataset = load_run_dataset(task, budget, data_dir, dataset_path)
+    with section("offline_logs"):
+        dataset = load_run_dataset(task, budget, data_dir, dataset_path)
     task_info = TaskInfo(task.name, task.suite, tuple(task.stage_names), horizon, dataset.obs_dim, dataset.act_dim, task.image_shape)
 
     # --- the run: the state read before (to skip a finished run without loading its dataset) is
@@ -141,6 +173,8 @@ def run_one(
                 folder=folder,
                 env_factory=lambda: task.make_env(horizon),
                 eval_env_factory=lambda: task.make_env(horizon),
+                eval_vector_factory=lambda num_envs: make_eval_vector_env(task, horizon, num_envs, eval_workers),
+                eval_workers=eval_workers,
                 device=device,
                 on_progress=on_progress,
                 goal_view=task.goal_view,

@@ -62,6 +62,14 @@ class Task(abc.ABC):
     def make_expert(self) -> ExpertPolicy:
         """The scripted expert that produces the task's shared offline logs."""
 
+    def make_vector_env(self, horizon: int, num_envs: int, **options: Any) -> gym.vector.VectorEnv | None:
+        """The task's own vector of `num_envs` evaluation envs (e.g. one GPU-simulated batch), or
+        None (the default): the harness then builds gymnasium's Sync/AsyncVectorEnv over
+        `make_env`. Each sub-env must follow the env contract above, reset with its own seed from
+        `reset(seed=[...])`, report `info["success"]`/`info["stage"]` per sub-env and end each
+        episode at its own horizon (harness/vector_evaluation.py)."""
+        return None
+
     def env_args(self, horizon: int) -> dict[str, Any]:
         """JSON-able description of the environment, stored as the logs' `env_args`."""
         return {"task": self.name, "suite": self.suite, "horizon": horizon}

@@ -23,6 +23,8 @@ E2DT_LIFT = ["run", "--method", "e2dt", "--task", "lift", "--budget", "smoke"]
         ([*RUN_LIFT, "--device", "tpu"], "unknown device 'tpu' (valid: auto, cpu, cuda)"),
         ([*RUN_LIFT, "--launcher", "kube"], "unknown launcher 'kube' (valid: local, ray, slurm)"),
         ([*RUN_LIFT, "--workers", "0"], "--workers 0: must be >= 1"),
+        ([*RUN_LIFT, "--eval-workers", "0"], "--eval-workers 0: must be >= 1 (or auto)"),
+        ([*RUN_LIFT, "--eval-workers", "many"], "--eval-workers 'many': expected a number >= 1 or auto"),
         ([*RUN_LIFT, "--dataset", "/nonexistent.hdf5"], "--dataset /nonexistent.hdf5: no such file"),
         ([*RUN_LIFT, "--obs-mode", "rgbd"], "task 'lift' has no observation mode 'rgbd' (valid: state)"),
         # bad *values* of --set: every method's check_config runs in pre-flight, for every job

@@ -176,21 +176,29 @@ def _reset_seeds() -> dict[str, list[int | None]]:
 
 @pytest.fixture(autouse=True)
 def _track_eval_envs(monkeypatch):
-    """Remembers which envs the harness made for evaluation (TrainContext's eval env factory)."""
+    """Remembers which envs the harness made for evaluation (TrainContext's eval env factories)."""
     original = TrainContext.__init__
 
     def init(self, *args, **kwargs):
         original(self, *args, **kwargs)
         EVENTS.append(("train", self))
         self.eval_envs = []
-        make = self._eval_env_factory
+        evaluator = self._evaluator
+        make, make_vector = evaluator.env_factory, evaluator.vector_factory
 
         def factory():
             env = make()
             self.eval_envs.append(env)
             return env
 
-        self._eval_env_factory = factory
+        def vector_factory(num_envs):
+            venv = make_vector(num_envs)
+            self.eval_envs.extend(venv.envs)  # the batched evaluator's sub-envs (SyncVectorEnv)
+            return venv
+
+        evaluator.env_factory = factory
+        if make_vector is not None:
+            evaluator.vector_factory = vector_factory
 
     monkeypatch.setattr(TrainContext, "__init__", init)
 

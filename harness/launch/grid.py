@@ -13,6 +13,7 @@ from pathlib import Path
 from rich.console import Console
 
 from harness.errors import UserError, unknown_choice
+from harness.launch.eval_workers import cores_per_job, eval_workers_per_job
 from harness.launch.job_file import JobFile, default_imports, run_job
 from harness.launch.outcomes import (
     INTERRUPTED,
@@ -78,11 +79,17 @@ def launch_jobs(
     ray_cpus_per_job: float = 1.0,
     console: Console | None = None,
     show_progress: bool = True,
+    eval_workers: int | None = 1,
+    eval_oversubscribe: bool = False,
+    profile: bool = False,
 ) -> list[JobOutcome]:
     """Run every spec as one run folder; return one outcome per spec, in order.
 
     Raises LaunchInterrupted (a KeyboardInterrupt carrying the outcomes so far) on Ctrl-C,
     after printing which runs are resumable when `console` is given.
+
+    `eval_workers`: evaluation subprocesses per job (None: auto, the job's share of the cores;
+    see eval_workers.py); `profile`: each run writes profile.json.
 
     `imports`: modules every worker imports first (plugins registering methods/tasks; default
     $HARNESS_IMPORTS). A script calling this with the local launcher needs the usual
@@ -98,6 +105,9 @@ def launch_jobs(
     results = Path(results).resolve()
     imports = default_imports() if imports is None else list(imports)
     job_env = {"HARNESS_QUIET": "1", "HARNESS_TORCH_THREADS": str(_torch_threads(launcher, slurm, ray_cpus_per_job))}
+    job_env |= _eval_env(specs, launcher, workers, results, slurm, ray_cpus_per_job, eval_workers, eval_oversubscribe, console)
+    if profile:
+        job_env["HARNESS_PROFILE"] = "1"
     outcomes, pending = _job_files(specs, launcher, results, data_dir, device, command, dataset_path, imports, job_env)
     try:
         with sigterm_as_interrupt():
@@ -114,6 +124,28 @@ def launch_jobs(
                 console.print(stop.message)
         raise LaunchInterrupted(ordered, stop.message) from None
     return [outcomes[s.run_id] for s in specs]
+
+
+def _eval_env(
+    specs: list[RunSpec],
+    launcher: str,
+    workers: int | None,
+    results: Path,
+    slurm: SlurmOptions | None,
+    ray_cpus_per_job: float,
+    eval_workers: int | None,
+    oversubscribe: bool,
+    console: Console | None,
+) -> dict[str, str]:
+    """HARNESS_EVAL_WORKERS for every job: eval workers × concurrent jobs ≤ cores unless told otherwise."""
+    store = RunStore(results)
+    todo = sum(1 for s in specs if store.folder(s).state() not in (DONE, RUNNING))
+    concurrent = 1 if launcher == "local" and todo <= 1 else min(workers or default_workers(), max(todo, 1))
+    share = cores_per_job(launcher, default_workers(), concurrent, (slurm or SlurmOptions()).cpus_per_task, ray_cpus_per_job)
+    n, note = eval_workers_per_job(eval_workers, share, oversubscribe)
+    if note and console is not None:
+        console.print(note, soft_wrap=True, highlight=False, markup=False)
+    return {"HARNESS_EVAL_WORKERS": str(n)}
 
 
 def _torch_threads(launcher: str, slurm: SlurmOptions | None, ray_cpus_per_job: float) -> int:

@@ -2,7 +2,8 @@
 
 A job file holds the RunSpec (RunSpec.to_dict) and where to run it: results folder, dataset
 cache, device, the command that made it, extra modules to import (plugins, test tasks) and
-environment variables for the worker (HARNESS_QUIET, HARNESS_TORCH_THREADS). Running it twice
+environment variables for the worker (HARNESS_QUIET, HARNESS_TORCH_THREADS, and the run's
+HARNESS_EVAL_WORKERS and HARNESS_PROFILE, which run_job passes to run_one). Running it twice
 is safe: the run folder's lock refuses a second concurrent run, a finished run is skipped and a
 partial one resumes from its checkpoint, so any launcher (process pool, Slurm requeue, Ray
 retry) may retry a job freely.
@@ -174,6 +175,8 @@ def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply
                 job.command,
                 dataset_path=Path(job.dataset_path) if job.dataset_path else None,
                 show_progress=show_progress,
+                eval_workers=int(job.env.get("HARNESS_EVAL_WORKERS", "1")),
+                profile=job.env.get("HARNESS_PROFILE") == "1",
             )
     except JobInterrupted as exc:
         return outcome_from_folder(spec, job.results, launcher, f"interrupted ({exc})")

@@ -4,7 +4,8 @@ rollout policy, both conditioned on a target return and keeping the last H steps
 Return-to-go conditioning: R̂_0 = target; after each step R̂_{t+1} = R̂_t - r_t, fed back with
 `observe(reward)`. The rollout loop calls it itself. The harness evaluator calls
 `observe(reward)` after each env step where it supports that hook; where it does not, the
-return-to-go stays at the target for the whole episode (see methods/README.md).
+return-to-go stays at the target for the whole episode (see methods/README.md). The batched
+evaluator drives `start_episodes(n)` instead (methods/dt/batched_policy.py).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from contextlib import contextmanager
 import numpy as np
 import torch
 
+from methods.dt.batched_policy import DTEpisodes
 from methods.dt.learner import DTLearner
 
 
@@ -60,6 +62,10 @@ class DTPolicy:
         """The reward of the action just taken: the next step conditions on R̂ - r."""
         self.current_rtg -= float(reward)
         self.rewards_observed += 1
+
+    def start_episodes(self, n: int) -> DTEpisodes:
+        """`n` fresh episodes acted in one forward per step (the harness's batched evaluator)."""
+        return DTEpisodes(self.learner, self.target, len(self.states) - 1, n, self.stochastic, owner=self)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         with one_intra_op_thread(), torch.no_grad():

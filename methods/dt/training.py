@@ -14,6 +14,7 @@ from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 from harness.method_api import Method, TrainContext
 from harness.method_config import require, require_int, require_number
+from harness.run_profile import section
 from methods.dt.action_loss import ACTION_LOSSES
 from methods.dt.heldout_probe import PreSuccessProbe, heldout_indices
 from methods.dt.learner import DTLearner, UpdateStats, shape_from_config
@@ -199,7 +200,8 @@ class DTTraining:
         log_every = max(int(self.cfg["log_every"]), 1)
         recent: list[UpdateStats] = []
         while ctx.offline_step < offline_steps:
-            recent.append(self.train_step(self.pretrain_sampler))
+            with section("offline_updates"):
+                recent.append(self.train_step(self.pretrain_sampler))
             ctx.report_offline(ctx.offline_step + 1)
             if ctx.offline_step % log_every == 0 or ctx.offline_step == offline_steps:
                 ctx.log_train(**self.train_row("offline", recent))
@@ -214,7 +216,8 @@ class DTTraining:
         record: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards", "stages", "successes")}
         done = False
         while not done and self.ctx.online_steps_left > 0:
-            action = self.rollout_policy.act(obs)
+            with section("online_acting"):
+                action = self.rollout_policy.act(obs)
             next_obs, reward, terminated, truncated, step_info = env.step(action)
             self.rollout_policy.observe(reward)
             for key, value in (("observations", obs), ("actions", action), ("rewards", reward), ("stages", step_info["stage"]), ("successes", step_info["success"])):
@@ -236,7 +239,8 @@ class DTTraining:
         self.sampler.on_buffer_change(self.buffer, self.buffer.add(traj))
         stats = []
         for _ in range(round(len(traj) * float(self.cfg["updates_per_env_step"]))):
-            stats.append(self.train_step(self.sampler))
+            with section("online_updates"):
+                stats.append(self.train_step(self.sampler))
             self.counters["online_updates"] += 1
         ctx.log_train(**self.train_row("online", stats, episode_return=traj.episode_return, episode_success=float(traj.success_once), episode_length=len(traj)))
         evaluate(ctx, self.eval_policy)

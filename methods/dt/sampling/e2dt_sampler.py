@@ -20,6 +20,7 @@ import numpy as np
 
 from harness.errors import UserError
 from harness.method_config import require
+from harness.run_profile import section
 from methods.dt.learner import DTLearner
 from methods.dt.replay import ReplayBuffer
 from methods.dt.sampling.pool_signals import PoolSignals, draw_pool, score_pool, sigma_of, subset_size
@@ -83,6 +84,10 @@ class E2DTSampler(ExperienceSampler):
 
     # the refresh
     def refresh(self, buffer: ReplayBuffer, learner: DTLearner, update: int) -> np.ndarray:
+        with section("sampler_other"):
+            return self._refresh(buffer, learner, update)
+
+    def _refresh(self, buffer: ReplayBuffer, learner: DTLearner, update: int) -> np.ndarray:
         started = time.perf_counter()
         pool = draw_pool(buffer.n_windows, int(self.cfg["N"]), self.rng)
         k = subset_size(self.cfg, len(pool))
@@ -90,7 +95,8 @@ class E2DTSampler(ExperienceSampler):
         assert signals.quality is not None
         t = time.perf_counter()
         sigma = sigma_of(self.cfg, signals.z, self.aux_rng)
-        selected = np.asarray(self.select(signals.z, signals.quality, k, sigma), dtype=np.int64)
+        with section("sampler_kdpp"):
+            selected = np.asarray(self.select(signals.z, signals.quality, k, sigma), dtype=np.int64)
         signals.timings["dpp_s"] = time.perf_counter() - t
         self.selected_refs = buffer.refs(pool[selected])
         signals.timings["refresh_s"] = time.perf_counter() - started

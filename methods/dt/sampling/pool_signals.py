@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.run_profile import section
 from methods.dt.learner import DTLearner
 from methods.dt.replay import ReplayBuffer, WindowBatch
 from methods.selection import quality as qf
@@ -73,25 +74,28 @@ def score_pool(
     timings: dict[str, float] = {}
     windows = buffer.windows(pool)
     t = time.perf_counter()
-    z = learner.embed(windows)
+    with section("sampler_embedding"):
+        z = learner.embed(windows)
     timings["embed_s"] = time.perf_counter() - t
     uncertainty = None
     beta = float(cfg.get("beta", 0.0))
     if with_quality and beta > 0:
         t = time.perf_counter()
-        means = learner.mc_action_means(windows, int(cfg["mc_passes"]))
-        uncertainty = qf.normalised_uncertainty(qf.trace_of_covariance(means, windows.mask) / windows.lengths)
+        with section("sampler_scoring"):
+            means = learner.mc_action_means(windows, int(cfg["mc_passes"]))
+            uncertainty = qf.normalised_uncertainty(qf.trace_of_covariance(means, windows.mask) / windows.lengths)
         timings["uncertainty_s"] = time.perf_counter() - t
     t = time.perf_counter()
-    env_stages = windows.last_stage
-    rtg_q = qf.rtg_quantile(qf.discounted_window_return(windows.rewards, float(cfg["gamma"]), windows.mask))
-    labels = env_stages
-    if with_quality and cfg.get("stage_source", "env") == "kmeans":
-        labels = qf.kmeans_stage_labels(z, n_kmeans_clusters(cfg, n_stages), rng)
-    rarity = qf.stage_rarity(labels, float(cfg["stage_smoothing"]))
-    quality = None
-    if with_quality:
-        unc = uncertainty if uncertainty is not None else np.zeros(len(pool))
-        quality = qf.composite_quality(rtg_q, unc, rarity, float(cfg["alpha"]), beta, float(cfg["zeta"]))
+    with section("sampler_scoring"):
+        env_stages = windows.last_stage
+        rtg_q = qf.rtg_quantile(qf.discounted_window_return(windows.rewards, float(cfg["gamma"]), windows.mask))
+        labels = env_stages
+        if with_quality and cfg.get("stage_source", "env") == "kmeans":
+            labels = qf.kmeans_stage_labels(z, n_kmeans_clusters(cfg, n_stages), rng)
+        rarity = qf.stage_rarity(labels, float(cfg["stage_smoothing"]))
+        quality = None
+        if with_quality:
+            unc = uncertainty if uncertainty is not None else np.zeros(len(pool))
+            quality = qf.composite_quality(rtg_q, unc, rarity, float(cfg["alpha"]), beta, float(cfg["zeta"]))
     timings["quality_s"] = time.perf_counter() - t
     return PoolSignals(pool, windows, z, env_stages, labels, rtg_q, rarity, uncertainty, quality, timings)

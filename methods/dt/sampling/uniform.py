@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from harness.method_config import require
+from harness.run_profile import section
 from methods.dt.learner import DTLearner
 from methods.dt.replay import ReplayBuffer
 from methods.dt.sampling.pool_signals import draw_pool, score_pool, sigma_of, subset_size
@@ -62,6 +63,10 @@ class UniformSampler(ExperienceSampler):
         return super().sample(buffer, learner, batch_size, update)
 
     def log_diagnostics(self, buffer: ReplayBuffer, learner: DTLearner, update: int) -> None:
+        with section("sampler_other"):  # a diagnostics refresh: timed as a sampler refresh
+            self._log_diagnostics(buffer, learner, update)
+
+    def _log_diagnostics(self, buffer: ReplayBuffer, learner: DTLearner, update: int) -> None:
         started = time.perf_counter()
         pool = draw_pool(buffer.n_windows, int(self.cfg["N"]), self.diag_rng)
         k = subset_size(self.cfg, len(pool))
