@@ -9,8 +9,9 @@ trained one as far as time goes), deterministic, with the evaluation's target re
 
 - `one by one`: today's evaluator (harness.evaluation.evaluate), one forward per env step; the
   time inside env.step there is the *raw simulator step time* of these steps;
-- `batched, eval workers N` for each N of `eval_workers`: the batched evaluator over the vector
-  the harness would build (N = 1: SyncVectorEnv, N > 1: AsyncVectorEnv with N subprocesses).
+- `batched, N eval worker(s)` for each N of `eval_workers`: the batched evaluator over the vector
+  the harness would build (N = 1: SyncVectorEnv; N > 1: AsyncVectorEnv, one subprocess per
+  sub-env, at most N stepping at once).
 
 Each mode's vector is built before its clock starts (as in a run, where it is built once and
 kept). Printed: wall time, ms per env step (wall / episode steps), the batched wall per step
@@ -95,7 +96,7 @@ def eval_table(task: str = "nut_assembly", episodes: int = 10, eval_workers: Any
     )
     base: float | None = None
     for workers in workers_list:
-        venv = make_eval_vector_env(task_obj, horizon, eval_width(len(seeds), workers), workers)
+        venv = make_eval_vector_env(task_obj, horizon, eval_width(len(seeds)), workers)
         try:
             with profiling(False):
                 start = time.perf_counter()

@@ -16,8 +16,10 @@ and optionally `observe(rewards, rows)`. Policies without it are evaluated one e
 time on a single env, exactly as before.
 
 The vector: the task's own (`Task.make_vector_env`, e.g. a GPU-simulated ManiSkill batch) if it
-offers one, else gymnasium's SyncVectorEnv over `make_env` (eval workers = 1) or AsyncVectorEnv,
-one subprocess per sub-env (eval workers > 1).
+offers one, else gymnasium's SyncVectorEnv over `make_env` (eval workers = 1) or AsyncVectorEnv
+(eval workers N > 1): the same sub-envs, each in its own subprocess, at most N of them stepping
+at once (`max_concurrency=N`), so a run's evaluation uses N cores. The width is the same either
+way: all of an evaluation's episodes, up to SYNC_WIDTH_CAP, balanced over the waves.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ import numpy as np
 from harness.evaluation import Policy, evaluate, summarise_episodes
 from harness.run_profile import active, section
 
-SYNC_WIDTH_CAP = 10  # sub-envs of one in-process vector: 10 robosuite envs are ~1.3 GB
+SYNC_WIDTH_CAP = 10  # sub-envs of one vector: 10 robosuite envs are ~1.3 GB
 
 
 class EpisodeBatch(Protocol):
@@ -44,6 +46,18 @@ class EpisodeBatch(Protocol):
 
 class BatchPolicy(Protocol):
     def start_episodes(self, n: int) -> EpisodeBatch: ...
+
+
+class StatelessEpisodes:
+    """`start_episodes` for a policy whose `act` keeps no per-episode state (its `reset()` does
+    nothing): every row acts through the policy's own `act`, so the actions are exactly the
+    one-by-one evaluator's; the gain is that the sub-envs step together (across eval workers)."""
+
+    def __init__(self, policy: Policy) -> None:
+        self.policy = policy
+
+    def act(self, obs: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        return np.stack([np.asarray(self.policy.act(o), dtype=np.float32) for o in obs])
 
 
 @dataclass
@@ -64,11 +78,9 @@ def is_batched(policy: object) -> bool:
     return callable(getattr(policy, "start_episodes", None))
 
 
-def eval_width(episodes: int, workers: int, cap: int = SYNC_WIDTH_CAP) -> int:
-    """Sub-envs of the vector: one per worker process; in-process, all the episodes up to `cap`,
-    balanced over the waves (23 episodes at cap 10: 3 waves of 8, not 10 + 10 + 3)."""
-    if workers > 1:
-        return max(1, min(episodes, workers))
+def eval_width(episodes: int, cap: int = SYNC_WIDTH_CAP) -> int:
+    """Sub-envs of the vector: all the episodes up to `cap`, balanced over the waves (23 episodes
+    at cap 10: 3 waves of 8, not 10 + 10 + 3)."""
     waves = -(-episodes // cap)
     return max(1, -(-episodes // waves))
 
@@ -163,7 +175,7 @@ def make_eval_vector_env(task: Any, horizon: int, num_envs: int, workers: int) -
     fns = [partial(task.make_env, horizon) for _ in range(num_envs)]
     if workers <= 1:
         return gym.vector.SyncVectorEnv(fns)
-    return gym.vector.AsyncVectorEnv(fns, context=start_method(), daemon=True)
+    return gym.vector.AsyncVectorEnv(fns, context=start_method(), daemon=True, max_concurrency=workers)
 
 
 class Evaluator:
@@ -182,7 +194,7 @@ class Evaluator:
         if self.vector_factory is not None and is_batched(policy):
             if self.venv is None:
                 with section("eval_other"):
-                    self.venv = self.vector_factory(eval_width(len(seeds), self.workers))
+                    self.venv = self.vector_factory(eval_width(len(seeds)))
             metrics, self.last_timings = evaluate_batched(self.venv, policy, seeds)  # type: ignore[arg-type]
             return metrics
         if self.env is None:

@@ -15,6 +15,7 @@ from harness.dataset import Trajectory
 from harness.method_api import Method, TrainContext
 from harness.method_config import require, require_int, require_number
 from harness.registry import register_method
+from harness.vector_evaluation import StatelessEpisodes
 from methods.obs_encoder import ImageObsEncoder, image_size
 from methods.obs_normalizer import ObsNormalizer
 
@@ -35,6 +36,10 @@ class BCPolicy:
 
     def reset(self) -> None:
         pass
+
+    def start_episodes(self, n: int) -> StatelessEpisodes:
+        """The batched evaluator's hook: stateless, so each episode acts through act()."""
+        return StatelessEpisodes(self)
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:

@@ -76,3 +76,13 @@ def test_grid_eval_workers_stay_within_the_cores():
     lowered, note = eval_workers_per_job(8, 4)
     assert lowered == 4 and "lowered to 4" in note and "--eval-oversubscribe" in note
     assert eval_workers_per_job(8, 4, oversubscribe=True) == (8, "")
+
+
+def test_launch_jobs_passes_eval_workers_and_profile_to_the_run(tmp_path):
+    from harness.launch import launch_jobs
+    from harness.launch.grid import default_workers
+
+    specs = [RunSpec("bc", "toy_reach", 0, "smoke")]
+    requested = default_workers() + 1  # more than the cores: lowered to the job's share
+    launch_jobs(specs, "local", None, tmp_path / "r", tmp_path / "d", "cpu", imports=["tests.toy_task"], show_progress=False, eval_workers=requested, profile=True)
+    assert json.loads((tmp_path / "r" / specs[0].run_id / PROFILE_FILE).read_text())["eval_workers"] == default_workers()

@@ -128,8 +128,7 @@ def test_the_evaluator_sends_policies_without_a_batched_act_one_by_one():
 
 
 def test_eval_width_balances_the_waves():
-    assert eval_width(10, 1) == 10 and eval_width(50, 1) == 10 and eval_width(23, 1) == 8 and eval_width(2, 1) == 2
-    assert eval_width(10, 2) == 2 and eval_width(1, 4) == 1
+    assert eval_width(10) == 10 and eval_width(50) == 10 and eval_width(23) == 8 and eval_width(2) == 2 and eval_width(1) == 1
 
 
 def test_the_dt_batched_act_matches_its_one_episode_act():

@@ -30,6 +30,7 @@ import numpy as np
 from harness.atomic_files import write_bytes_atomic
 from harness.method_api import TRAIN_RESET_SEED_BASE, TrainContext
 from harness.rng_state import capture_rng_state, restore_rng_state
+from harness.vector_evaluation import StatelessEpisodes
 
 TRAIN_COLUMNS = ("phase", "updates", "actor_loss", "critic_loss", "ent_coef", "episode_return", "episode_success")
 LOSS_KEYS = {"actor_loss": "train/actor_loss", "critic_loss": "train/critic_loss", "ent_coef": "train/ent_coef"}
@@ -45,6 +46,10 @@ class SB3Policy:
 
     def reset(self) -> None:
         pass
+
+    def start_episodes(self, n: int) -> StatelessEpisodes:
+        """The batched evaluator's hook: stateless, so each episode acts through act()."""
+        return StatelessEpisodes(self)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         x = self.to_model_obs(obs) if self.to_model_obs is not None else obs
