@@ -140,8 +140,8 @@ def test_the_dt_batched_act_matches_its_one_episode_act():
     from methods.obs_normalizer import ObsNormalizer
 
     torch.manual_seed(0)
-    cfg = resolve_config("dt", "toy_reach", "smoke", [])
-    horizon, n, obs_dim = 12, 3, 4
+    cfg = resolve_config("dt", "nut_assembly", "quick", [])  # H = 10, 64 wide: a context that fills
+    horizon, n, obs_dim = 12, 3, 23  # 23 floats a step: episode rows of a batch are not 64-byte aligned
     normalizer = ObsNormalizer(np.zeros(obs_dim, dtype=np.float32), np.ones(obs_dim, dtype=np.float32))
     learner = DTLearner(shape_from_config(cfg, obs_dim, 2, horizon, None), cfg, normalizer, "cpu")
     rng = np.random.default_rng(1)

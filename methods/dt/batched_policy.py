@@ -7,8 +7,10 @@ the observations of the episodes still running (`rows`, indices into 0..n-1) and
 (same float32 context, float64 return-to-go), so each row's input is exactly what the one-by-one
 policy would feed. The forward is then exactly the one-by-one forward too, on this CPU build:
 torch's CPU matmul gives each row the same bits whatever the batch once a call has >= 4 rows per
-episode (a 1-3-row call takes another kernel), so the first ROW_BY_ROW_STEPS steps of an episode
-(context length 1-3) run one episode per forward and every later step runs one forward for all.
+episode (a 1-3-row call takes another kernel, whose bits also depend on the row's memory
+alignment), so the first ROW_BY_ROW_STEPS steps of an episode (context length 1-3) run one
+episode per forward, on inputs copied to their own memory, and every later step runs one
+forward for all.
 tests/test_vector_evaluation.py checks the actions are equal, bit for bit; on other hardware
 (other BLAS kernels, a GPU) they may differ in the last bits, and with them chaotic episodes.
 """
@@ -71,7 +73,9 @@ class DTEpisodes:
         model = self.learner.model
         model.eval()
         if i + 1 - lo <= ROW_BY_ROW_STEPS:
-            outs = [model(rtg[j : j + 1], states[j : j + 1], actions[j : j + 1], steps[j : j + 1]) for j in range(len(rows))]
+            # each episode's inputs in their own memory, as one episode's are: torch's CPU kernels
+            # for calls this small give other bits on a row that is not 64-byte aligned
+            outs = [model(*(x[j : j + 1].clone() for x in (rtg, states, actions)), steps[j : j + 1]) for j in range(len(rows))]
             mu, log_std = torch.cat([o.mu[:, -1] for o in outs]), torch.cat([o.log_std[:, -1] for o in outs])
         else:
             out = model(rtg, states, actions, steps)
