@@ -132,11 +132,15 @@ def run_command(
     sim_backend: Annotated[str, typer.Option(help="simulator backend of tasks that offer one (ManiSkill): auto, cpu or gpu")] = "cpu",
     render_backend: Annotated[str, typer.Option(help="renderer of tasks that offer one (ManiSkill): auto, none, cpu or gpu")] = "auto",
     allow_device_change: Annotated[bool, typer.Option("--allow-device-change", help="let a partial run resume on another device or sim backend (recorded in status.json)")] = False,
+    eval_workers: Annotated[str, typer.Option(help="evaluation subprocesses per run: N or auto (the run's share of the cores); not part of the run id")] = "1",
+    eval_oversubscribe: Annotated[bool, typer.Option("--eval-oversubscribe", help="let eval workers × concurrent runs exceed the cores")] = False,
+    profile: Annotated[bool, typer.Option("--profile", help="time each part of every run: a table, and profile.json in the run folder")] = False,
 ) -> None:
     """Run method(s) x task(s) x seed(s): offline pretraining, online finetuning, evaluations."""
     from harness.device_options import DeviceOptions
     from harness.jobs import expand_jobs, job_states
     from harness.launch import SlurmOptions, check_launcher, launch_jobs, print_outcomes
+    from harness.launch.eval_workers import parse_eval_workers
     from harness.launch.ray_launcher import check_ray_gpus
     from harness.runner import check_resumes, preflight, resolve_device
     from harness.writable import check_writable
@@ -148,6 +152,7 @@ def run_command(
     check_launcher(launcher, workers)
     options = DeviceOptions(deterministic, sim_backend, render_backend, allow_device_change)
     options.check()
+    n_eval_workers = parse_eval_workers(eval_workers)
     if launcher == "local":
         resolve_device(device)  # slurm/ray: resolved on the node that runs the job
         check_sim_options(specs, options)
@@ -175,8 +180,14 @@ def run_command(
     outcomes = launch_jobs(
         specs, launcher, workers, results, data_dir, device, command=command, dataset_path=dataset, slurm=slurm, ray_address=ray_address, ray_cpus_per_job=ray_cpus,
         ray_gpus_per_job=ray_gpus, options=options, threads=threads_per_job, console=console,
-    )
+        eval_workers=n_eval_workers, eval_oversubscribe=eval_oversubscribe, profile=profile,
+    )  # fmt: skip
     failed = print_outcomes(console, outcomes)
+    if profile:
+        from harness.launch import DONE_NOW
+        from harness.run_profile import print_profiles
+
+        print_profiles(console, [o.folder for o in outcomes if o.state == DONE_NOW and o.folder])
     from harness.reference_context import context_lines
 
     for line in context_lines(outcomes):
