@@ -40,6 +40,7 @@ class LogsSpec:
     seed: int
     horizon: int
     noise_scale: float = 1.0  # the task's action_noise_scale (multiplies the noisy level's sigma)
+    logs_version: int = 0  # the task's logs_version (its env behaviour when the logs were made)
 
     @classmethod
     def from_budget(cls, task: Task, budget: Budget, episodes: int | None = None, seed: int | None = None) -> LogsSpec:
@@ -50,15 +51,18 @@ class LogsSpec:
             seed=int(seed if seed is not None else budget.dataset_seed),
             horizon=budget.horizon_for(task.name, task.default_horizon),
             noise_scale=float(task.action_noise_scale),
+            logs_version=int(task.logs_version),
         )
 
     def file_name(self) -> str:
-        # the noise scale joins the hash only when it is not 1 (older robosuite caches stay valid);
+        # the noise scale joins the hash only when it is not 1 (older caches kept their names);
         # a mix with early_stop carries the version of that level (the stage-triggered near-miss
         # replaced the horizon-fraction stop, so logs made before must not be reused)
         key: Any = self.mix if self.noise_scale == 1.0 else [self.mix, {"noise_scale": self.noise_scale}]
         if any(level == "early_stop" for level, _ in self.mix):
             key = [key, {"early_stop": EARLY_STOP_VERSION}]
+        if self.logs_version:  # e.g. robosuite's logs since they replay from model_file + states[0]
+            key = [key, {"logs_version": self.logs_version}]
         mix_hash = hashlib.sha256(json.dumps(key).encode()).hexdigest()[:8]
         return f"{self.task}-ep{self.episodes}-h{self.horizon}-seed{self.seed}-mix{mix_hash}.hdf5"
 
@@ -80,6 +84,7 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
             reset_seed = DATASET_RESET_SEED_BASE + 100_000 * spec.seed + i
             rng = np.random.default_rng([spec.seed, i])
             obs, info = env.reset(seed=reset_seed)
+            replay = replay_attrs(env)  # the episode's model, read before any step
             expert.reset(env, rng)
             corruptor = Corruptor(level, rng, spec.horizon, noise_sigma=NOISE_SIGMA * spec.noise_scale, n_stages=len(task.stage_names))
             stage = 0  # before the first step (ManiSkill's reset info reports stage 1, a stale grasp flag, after the first episode)
@@ -97,10 +102,17 @@ def generate_logs(task: Task, spec: LogsSpec, path: Path) -> str:
             progress.advance(bar, spec.horizon - len(record["actions"]))
             successes += bool(np.any(record["successes"]))
             progress.update(bar, info=f"episode {i + 1}/{spec.episodes} ({level}), successes {successes}")
-            episodes.append({k: np.asarray(v) for k, v in record.items()} | {"quality": level, "reset_seed": reset_seed})
+            episodes.append({k: np.asarray(v) for k, v in record.items()} | {"quality": level, "reset_seed": reset_seed} | replay)
     env.close()
     env_args = task.env_args(spec.horizon) | {"harness_logs": {"episodes": spec.episodes, "mix": dict(spec.mix), "seed": spec.seed, "noise_sigma": NOISE_SIGMA * spec.noise_scale, "early_stop": EARLY_STOP_VERSION}}
     return write_dataset(path, episodes, obs_keys, env_args)
+
+
+def replay_attrs(env: Any) -> dict[str, str]:
+    """What robomimic stores per demo to replay it (`model_file`, `ep_meta`), from an env that
+    offers `replay_attrs()` (the robosuite adapter); nothing for the others."""
+    provider = getattr(env.unwrapped, "replay_attrs", None)
+    return dict(provider()) if callable(provider) else {}
 
 
 def has_valid_checksum(path: Path) -> bool:

@@ -5,7 +5,9 @@ data file is renamed into place, so the data never appears without its checksum 
 between leaves a checksum without data: the logs are simply made again).
 
     data/                       attrs: env_args (JSON), total (transitions), harness_obs_keys (JSON)
-      demo_<i>/                 attrs: num_samples, quality, reset_seed
+      demo_<i>/                 attrs: num_samples, quality, reset_seed; model_file (the episode's
+                                MJCF XML) and ep_meta (JSON) where the env provides them, as robomimic
+                                stores them for `env.reset_to({"model": model_file, "states": states[0]})`
         obs/<key>               [T, dim] per observation key (robomimic low-dim keys)
         next_obs/<key>          [T, dim]
         actions                 [T, act_dim]
@@ -15,7 +17,8 @@ between leaves a checksum without data: the logs are simply made again).
     mask/<filter key>           names of the demos of one quality level (robomimic filter keys)
 
 A robomimic dataset without `stages`/`successes` still loads: successes come from the last
-reward (robomimic's sparse convention, reward 1 at success) and stages are all 0.
+reward (robomimic's sparse convention, reward 1 at success) and stages are all 0. One without
+`model_file` also loads (training needs no model; replaying it in a simulator does).
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from harness.atomic_files import temporary_sibling, write_text_atomic
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 
+REPLAY_ATTRS = ("model_file", "ep_meta")  # per-demo strings robomimic's replay reads
 COMPRESS_KEYS_FROM = 4096  # obs keys at least this wide are stored with lzf compression
 
 
@@ -70,7 +74,8 @@ def write_dataset(
     env_args: dict,
 ) -> str:
     """Write episodes (dicts with obs, next_obs, actions, rewards, states, stages, successes,
-    quality, reset_seed) atomically; write the checksum file; return the sha256."""
+    quality, reset_seed, and optionally model_file, ep_meta: strings stored as demo attributes)
+    atomically; write the checksum file; return the sha256."""
     tmp = temporary_sibling(path)
     try:
         with h5py.File(tmp, "w") as f:
@@ -87,6 +92,9 @@ def write_dataset(
                 group.attrs["num_samples"] = length
                 group.attrs["quality"] = str(ep["quality"])
                 group.attrs["reset_seed"] = int(ep["reset_seed"])
+                for attr in REPLAY_ATTRS:
+                    if attr in ep:
+                        group.attrs[attr] = str(ep[attr])
                 for section in ("obs", "next_obs"):
                     sub = group.create_group(section)
                     flat = np.asarray(ep[section], dtype=np.float32)

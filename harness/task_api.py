@@ -53,6 +53,10 @@ class Task(abc.ABC):
     # Multiplies the sigma of the `noisy` quality level of the offline logs: robosuite's
     # OSC actions move 5 cm per unit, ManiSkill's 10 cm, so the same sigma is twice the jitter.
     action_noise_scale: float = 1.0
+    # The version of the env behaviour the task's offline logs are made with: bumped when a change
+    # alters the rollouts (or what a log file holds), it joins the logs' file name, so caches made
+    # before are made again instead of reused. 0 keeps the names the logs had before it existed.
+    logs_version: int = 0
 
     @abc.abstractmethod
     def make_env(self, horizon: int, **options: Any) -> gym.Env:

@@ -23,6 +23,7 @@ draws s' from the same `np_random`, so a seeded reset followed by unseeded ones 
 
 from __future__ import annotations
 
+import json
 import logging
 import sys
 from collections.abc import Callable, Mapping
@@ -114,6 +115,10 @@ class RobosuiteEnv(gym.Env):
         self.num_stages = int(num_stages)
         self._stage_fn = stage_fn
         self.sim_env = make_robosuite(env_name)
+        # compile the model once more from its own saved MJCF, as a replay from a demo's
+        # `model_file` does: the XML rounds some derived numbers (a cube's mass by ~2e-6), and
+        # the live env must simulate the model the file describes
+        self.sim_env.reset_from_xml_string(self.sim_env.edit_model_xml(self.sim_env.sim.model.get_xml()))
         raw = self.sim_env.reset()
         self.obs_keys: tuple[str, ...] = OBS_KEYS
         self.obs_key_sizes: tuple[int, ...] = tuple(int(np.asarray(raw[_raw_key(key)]).size) for key in OBS_KEYS)
@@ -129,7 +134,8 @@ class RobosuiteEnv(gym.Env):
         super().reset(seed=seed)
         episode_seed = int(self.np_random.integers(0, 2**63 - 1))
         self.sim_env.rng.bit_generator.state = np.random.default_rng(episode_seed).bit_generator.state
-        self._raw_obs = self.sim_env.reset()
+        self.sim_env.reset()
+        self._raw_obs = self._start_as_restored()
         self._t = 0
         return self.flatten_obs(self._raw_obs), self._info()
 
@@ -139,6 +145,27 @@ class RobosuiteEnv(gym.Env):
         self._t += 1
         truncated = self._t >= self.horizon
         return self.flatten_obs(self._raw_obs), float(reward), False, truncated, self._info()
+
+    def _start_as_restored(self) -> Mapping[str, np.ndarray]:
+        """Put the freshly reset episode in the state robomimic's `reset_to` restores it to, so the
+        logs replay from their model XML and `states[0]` alone (tasks/README.md, "Replay").
+
+        robosuite's controllers cache the arm's state (pose, Jacobian, mass matrix, null-space
+        target) when they are loaded and refresh it only after their first control step. A
+        restore loads them during `reset_from_xml_string`'s deterministic reset, at the noise-free
+        `init_qpos`, and then writes `states[0]` into a reset MuJoCo data. We do the same here,
+        without recompiling the model: the robots are reset deterministically from a reset data,
+        then the episode's sampled state (arm noise, object placements) is written back.
+        """
+        sim = self.sim_env.sim
+        state = np.asarray(sim.get_state().flatten())
+        sim.reset()
+        for robot in self.sim_env.robots:
+            robot.reset(deterministic=True, rng=self.sim_env.rng)
+        sim.reset()
+        sim.set_state_from_flattened(state)
+        sim.forward()
+        return self.sim_env._get_observations(force_update=True)
 
     def close(self) -> None:
         self.sim_env.close()
@@ -167,6 +194,11 @@ class RobosuiteEnv(gym.Env):
     def get_state(self) -> np.ndarray:
         """The flattened MuJoCo state (time, qpos, qvel), as robomimic stores `states`."""
         return np.asarray(self.sim_env.sim.get_state().flatten())
+
+    def replay_attrs(self) -> dict[str, str]:
+        """What robomimic stores per demo for `reset_to`: the current model's MJCF (with this
+        reset's randomised body poses, e.g. Door's) and robosuite's episode metadata (JSON)."""
+        return {"model_file": self.sim_env.sim.model.get_xml(), "ep_meta": json.dumps(self.sim_env.get_ep_meta())}
 
     def check_success(self) -> bool:
         return bool(self.sim_env._check_success())

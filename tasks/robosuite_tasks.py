@@ -24,6 +24,9 @@ class RobosuiteTask(Task):
     """A robosuite environment name, its stage function and its scripted expert."""
 
     suite = "robosuite"
+    # 1: episodes start as robomimic's reset_to restores them, demos carry model_file/ep_meta
+    # (tasks/README.md, "Replay"); logs made before replay with drift and are made again
+    logs_version = 1
     env_name: str = ""
     stage_fn: Callable[[Any], int] = staticmethod(stages.lift_stage)
 

@@ -98,8 +98,9 @@ def test_noise_scale_is_part_of_the_logs_identity():
     assert robosuite.noise_scale == 1.0 and maniskill.noise_scale == 0.5
     unscaled = LogsSpec(**{**maniskill.__dict__, "noise_scale": 1.0})
     assert maniskill.file_name() != unscaled.file_name()
-    # scale 1 keeps the file name of an unscaled task
-    assert unscaled.file_name() == robosuite.file_name().replace("lift-", "pick_cube-").replace("-h100-", "-h50-")
+    # scale 1 keeps the file name of an unscaled task (robosuite's logs_version aside)
+    unversioned = LogsSpec(**{**robosuite.__dict__, "logs_version": 0})
+    assert unscaled.file_name() == unversioned.file_name().replace("lift-", "pick_cube-").replace("-h100-", "-h50-")
 
 
 def test_logs_made_with_the_old_early_stop_level_are_not_reused():
@@ -107,8 +108,9 @@ def test_logs_made_with_the_old_early_stop_level_are_not_reused():
     spec = LogsSpec.from_budget(get_task("lift"), budget)
     # the name quick's lift logs had while early_stop stopped at a fraction of the horizon
     assert not spec.file_name().endswith("mix8a574c15.hdf5")
-    # a mix without early_stop keeps its name (smoke caches stay valid)
-    smoke = LogsSpec.from_budget(get_task("lift"), get_budget("smoke"))
+    # a mix without early_stop keeps its name (smoke caches of a task at logs_version 0 stay valid)
+    smoke = LogsSpec.from_budget(get_task("pick_cube"), get_budget("smoke"))
+    smoke = LogsSpec(**{**smoke.__dict__, "noise_scale": 1.0})
     legacy_key = json.dumps(smoke.mix)
     assert smoke.file_name().endswith(f"mix{hashlib.sha256(legacy_key.encode()).hexdigest()[:8]}.hdf5")
 
