@@ -1,4 +1,4 @@
-"""`harness`: list, data, run, bench (and the commands later modules add)."""
+"""`harness`: list, data, run, bench (and the commands later modules add: sweep, report, status)."""
 
 from __future__ import annotations
 
@@ -201,10 +201,12 @@ def bench_command(
 
 
 from harness.report.cli import report_command  # noqa: E402
+from harness.run_status_cli import status_command  # noqa: E402
 from harness.sweep.cli import sweep_command  # noqa: E402  (light: optuna loads only when a sweep runs)
 
 app.command("sweep")(sweep_command)
 app.command("report")(report_command)
+app.command("status")(status_command)
 
 
 def main(argv: list[str] | None = None) -> None:
