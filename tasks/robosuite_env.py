@@ -119,6 +119,8 @@ class RobosuiteEnv(gym.Env):
         # `model_file` does: the XML rounds some derived numbers (a cube's mass by ~2e-6), and
         # the live env must simulate the model the file describes
         self.sim_env.reset_from_xml_string(self.sim_env.edit_model_xml(self.sim_env.sim.model.get_xml()))
+        model = self.sim_env.sim.model._model
+        self._compiled_body_pose = (model.body_pos.copy(), model.body_quat.copy())
         raw = self.sim_env.reset()
         self.obs_keys: tuple[str, ...] = OBS_KEYS
         self.obs_key_sizes: tuple[int, ...] = tuple(int(np.asarray(raw[_raw_key(key)]).size) for key in OBS_KEYS)
@@ -158,6 +160,7 @@ class RobosuiteEnv(gym.Env):
         then the episode's sampled state (arm noise, object placements) is written back.
         """
         sim = self.sim_env.sim
+        self._round_reset_body_poses()
         state = np.asarray(sim.get_state().flatten())
         sim.reset()
         for robot in self.sim_env.robots:
@@ -166,6 +169,18 @@ class RobosuiteEnv(gym.Env):
         sim.set_state_from_flattened(state)
         sim.forward()
         return self.sim_env._get_observations(force_update=True)
+
+    def _round_reset_body_poses(self) -> None:
+        """Round the body poses this reset randomised (Door's frame) as the saved MJCF writes
+        them (6 significant digits) and normalise the quaternions as MuJoCo's compiler does, so
+        the episode runs on the model its `model_file` compiles to (unrounded, a 4e-7 difference
+        in the door's pose grows to 0.7 over 200 steps of latch contact)."""
+        model = self.sim_env.sim.model._model
+        pos0, quat0 = self._compiled_body_pose
+        for body in np.nonzero((model.body_pos != pos0).any(axis=1) | (model.body_quat != quat0).any(axis=1))[0]:
+            model.body_pos[body] = [float(f"{x:.6g}") for x in model.body_pos[body]]
+            quat = np.array([float(f"{x:.6g}") for x in model.body_quat[body]])
+            model.body_quat[body] = quat / np.sqrt(np.sum(quat * quat))
 
     def close(self) -> None:
         self.sim_env.close()

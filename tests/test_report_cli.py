@@ -106,9 +106,9 @@ def test_index_lists_runs_commits_and_embeds_every_table_and_figure(built):
 
 def test_sensitivity_section_from_sweep_runs(built):
     table = (built / "tables" / "sensitivity_nut_assembly.md").read_text()
-    assert "| k_over_n = 0.05 | 35.0 ± " in table
+    assert "| k_over_n = 0.05 | 35.0 [" in table
     assert "| k_over_n = 0.1 |" in table and "| 3 (the default) |" in table  # the default-variant runs at the config's value
-    assert "| k_over_n = 0.2 | 65.0 ± " in table
+    assert "| k_over_n = 0.2 | 65.0 [" in table
     assert (built / "figures" / "sensitivity_nut_assembly.png").exists()
     rows = [r for r in csv.DictReader((built / "results.csv").open()) if r["item"] == "sensitivity_nut_assembly"]
     assert [(r["versus"], float(r["x"]), r["n_seeds"]) for r in rows] == [("k_over_n", 0.05, "2"), ("k_over_n", 0.1, "3"), ("k_over_n", 0.2, "2")]

@@ -74,16 +74,16 @@ def _ci_text(values, decimals=1, factor=100.0):
     scores = np.asarray(values, dtype=float).reshape(-1, 1) * factor
     np.random.seed(BOOTSTRAP_SEED)
     point, ci = rly.get_interval_estimates({"m": scores}, lambda s: np.array([metrics.aggregate_mean(s)]), reps=REPS)
-    half = (ci["m"][1, 0] - ci["m"][0, 0]) / 2
-    return f"{np.mean(values) * factor:.{decimals}f} ± {half:.{decimals}f}"
+    low, high = ci["m"][0, 0], ci["m"][1, 0]
+    return f"{np.mean(values) * factor:.{decimals}f} [{low:.{decimals}f}, {high:.{decimals}f}]"
 
 
 def test_table1_cells_equal_hand_computed_means_and_rliable_cis(report):
     rows = _md_rows(report, "table1_robosuite")
     assert rows["E²DT"]["BlockStack"] == f"**{_ci_text(E2DT_BLOCK)}**"  # the best: bold
     assert rows["DT"]["BlockStack"] == _ci_text(DT_BLOCK)
-    assert rows["E²DT"]["BlockStack"].startswith("**80.0 ± ")
-    assert rows["DT"]["NutAsm"] == "30.0 ± 0.0"  # identical seeds
+    assert rows["E²DT"]["BlockStack"].startswith("**80.0 [")
+    assert rows["DT"]["NutAsm"] == "30.0 [30.0, 30.0]"  # identical seeds
     assert rows["E²DT"]["NutAsm"] == f"**{_ci_text(E2DT_NUT)}**"
 
 
@@ -109,10 +109,10 @@ def test_missing_cells_are_dashes_with_a_footnote(report):
 def test_cells_with_fewer_seeds_are_flagged(report):
     rows = _md_rows(report, "table1_robosuite")
     assert rows["HER"]["BlockStack"] == _ci_text(HER_BLOCK) + " [n=3/5]"
-    assert rows["BC"]["BlockStack"] == "20.0 [n=1/5]"  # one seed: no ±, flagged
+    assert rows["BC"]["BlockStack"] == "20.0 [n=1/5]"  # one seed: no interval, flagged
     text = report.files["tables/table1_robosuite.md"].decode()
     assert "[n=3/5]: only 3 of the expected 5 seeds finished" in text
-    assert "[n=1/5]" in text and "A cell of a single seed has no ±" in text
+    assert "[n=1/5]" in text and "A cell of a single seed has no [low, high]" in text
     tex = report.files["tables/table1_robosuite.tex"].decode()
     assert r"\textsuperscript{n=3/5}" in tex
 
@@ -127,7 +127,7 @@ def test_table3_diagnostics_are_means_over_online_refresh_rows(report):
     assert full["Redund. % ↓"] == f"**{_ci_text(per_run_redundancy)}**"  # lower is better: bold
     assert full["Diversity ↑"] == f"**{_ci_text(per_run_diversity, decimals=2, factor=1.0)}**"
     uniform = rows["Uniform Replay"]
-    assert uniform == {"Success % ↑": "30.0 ± 0.0", "Redund. % ↓": "50.0 ± 0.0", "Diversity ↑": "0.40 ± 0.00"}
+    assert uniform == {"Success % ↑": "30.0 [30.0, 30.0]", "Redund. % ↓": "50.0 [50.0, 50.0]", "Diversity ↑": "0.40 [0.40, 0.40]"}
     quality_only = rows["Quality-Only"]
     assert quality_only == {"Success % ↑": "45.0 [n=1/5]", "Redund. % ↓": "—", "Diversity ↑": "—"}
     assert rows["Diversity-Only"] == {"Success % ↑": "—", "Redund. % ↓": "—", "Diversity ↑": "—"}
@@ -137,15 +137,15 @@ def test_table3_diagnostics_are_means_over_online_refresh_rows(report):
 
 def test_compare_paper_adds_paper_value_and_difference(compared):
     rows = _md_rows(compared, "table1_robosuite")
-    assert list(rows["DT"]) == ["BlockStack", "BlockStack paper", "BlockStack Δ", "NutAsm", "NutAsm paper", "NutAsm Δ"]
-    assert rows["DT"]["BlockStack paper"] == "60.1 ± 3.3"
+    assert list(rows["DT"]) == ["BlockStack", "BlockStack paper ±", "BlockStack Δ", "NutAsm", "NutAsm paper ±", "NutAsm Δ"]
+    assert rows["DT"]["BlockStack paper ±"] == "60.1 ± 3.3"  # the paper's own form
     assert rows["DT"]["BlockStack Δ"] == f"{np.mean(DT_BLOCK) * 100 - 60.1:+.1f}"
-    assert rows["E²DT"]["NutAsm paper"] == "55.6 ± 2.3" and rows["E²DT"]["NutAsm Δ"] == f"{np.mean(E2DT_NUT) * 100 - 55.6:+.1f}"
-    assert rows["SynthER"]["BlockStack"] == "—" and rows["SynthER"]["BlockStack paper"] == "67.2 ± 3.2" and rows["SynthER"]["BlockStack Δ"] == "—"
-    assert rows["BC"]["BlockStack paper"] == "—"  # not in the paper
+    assert rows["E²DT"]["NutAsm paper ±"] == "55.6 ± 2.3" and rows["E²DT"]["NutAsm Δ"] == f"{np.mean(E2DT_NUT) * 100 - 55.6:+.1f}"
+    assert rows["SynthER"]["BlockStack"] == "—" and rows["SynthER"]["BlockStack paper ±"] == "67.2 ± 3.2" and rows["SynthER"]["BlockStack Δ"] == "—"
+    assert rows["BC"]["BlockStack paper ±"] == "—"  # not in the paper
     ablation = _md_rows(compared, "table3_ablation_nut_assembly")
-    assert ablation["Uniform Replay"]["Success % ↑ paper"] == "31.2 ± 3.4"
-    assert ablation["E²DT (Full)"]["Diversity ↑ paper"] == "0.87 ± 0.03"
+    assert ablation["Uniform Replay"]["Success % ↑ paper ±"] == "31.2 ± 3.4"
+    assert ablation["E²DT (Full)"]["Diversity ↑ paper ±"] == "0.87 ± 0.03"
     tex = compared.files["tables/table1_robosuite.tex"].decode()
     assert r"\multicolumn{3}{c}{\textbf{BlockStack}}" in tex and r"\cmidrule(lr){2-4}" in tex
     rows_csv = list(csv.DictReader(compared.files["results.csv"].decode().splitlines()))
@@ -240,6 +240,20 @@ def test_steps_to_threshold_table(report):
 def test_unfinished_runs_are_ignored_and_unreadable_ones_listed(report):
     rows = _md_rows(report, "table1_robosuite")
     assert "SAC" not in rows  # its only run is unreadable
-    assert rows["E²DT"]["BlockStack"].startswith("**80.0 ± ")  # the failed seed 7 is not averaged in
+    assert rows["E²DT"]["BlockStack"].startswith("**80.0 [")  # the failed seed 7 is not averaged in
     index = report.files["index.md"].decode()
     assert "1 unreadable record(s) skipped" in index and "quick/block_stack/sac/default/seed0: eval.csv is missing" in index
+
+
+def test_an_asymmetric_interval_is_printed_as_itself_and_the_paper_keeps_its_plus_minus():
+    from harness.report.statistics import Estimate
+    from harness.report.tables import Column, Row, Table, render_latex, render_markdown
+
+    # BC on 3 seeds with successes 0, 0.5, 0.5: the mean 33.3 sits high in its interval [0, 50]
+    table = Table(
+        "t", "T", "Method", [Column("lift", "Lift", "Lift")], [Row("bc", "BC", "BC")], {("bc", "lift"): Estimate(100 / 3, 0.0, 50.0, 3)}, paper={("bc", "lift"): (40.0, 2.5)}
+    )
+    md, tex = render_markdown(table), render_latex(table)
+    assert "| BC | **33.3 [0.0, 50.0]** | 40.0 ± 2.5 | -6.7 |" in md or "| BC | 33.3 [0.0, 50.0] | 40.0 ± 2.5 | -6.7 |" in md
+    assert "| Method | Lift | Lift paper ± | Lift Δ |" in md and "±" not in md.split("\n")[4].split("|")[2]
+    assert "33.3 [0.0, 50.0] & 40.0 $\\pm$ 2.5 & $-6.7$" in tex and r"paper $\pm$" in tex

@@ -92,8 +92,8 @@ def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskSt
     """Tables I and II, Table III, the ManiSkill figure, and the tasks in none of the paper's tables."""
     section = "The paper's tables"
     for suite, sentence in (
-        (TABLE_I, "RoboSuite: mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task."),
-        (TABLE_II, "Real-robot tasks: mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task."),
+        (TABLE_I, "RoboSuite: mean final success (%) over seeds per method and task, with [low, high] its 95% stratified-bootstrap CI; bold marks the best mean per task."),
+        (TABLE_II, "Real-robot tasks: mean final success (%) over seeds per method and task, with [low, high] its 95% stratified-bootstrap CI; bold marks the best mean per task."),
     ):
         columns = [c for c in suite.columns if opts.tasks is None or c.task in opts.tasks]
         if not columns:
@@ -118,7 +118,7 @@ def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskSt
             opts,
             None,
             section,
-            "Tasks found in the records that are not in the paper's tables: mean final success (%) over seeds, ± half-width of the 95% stratified-bootstrap CI.",
+            "Tasks found in the records that are not in the paper's tables: mean final success (%) over seeds, with [low, high] its 95% stratified-bootstrap CI.",
         )
 
 
@@ -134,7 +134,7 @@ def maniskill_figure(report: Report, columns: list[TaskColumn], scores: dict, st
         opts,
         paper,
         section,
-        "ManiSkill2 (the paper shows these only as a figure): mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI.",
+        "ManiSkill2 (the paper shows these only as a figure): mean final success (%) over seeds per method and task, with [low, high] its 95% stratified-bootstrap CI.",
     )
     if any(cells.values()):
         drawn = [m for m in rows if any(cells.get((m, c.task)) for c in columns)]

@@ -105,8 +105,8 @@ def ablation_table(report: Report, runs: pd.DataFrame, opts: ReportOptions, pape
     ]
     notes = [
         Note(
-            "Success: each seed's final success_once rate. Redund. % and Diversity: per run, the mean of selection.csv's `redundancy` (a fraction, shown x100) and `diversity` over the run's online-phase refresh rows (phase = online, or env_steps > 0 when there is no phase column); then mean ± CI over seeds.",
-            r"Success: each seed's final success\_once rate. Redund.\,\% and Diversity: per run, the mean of selection.csv's \texttt{redundancy} (a fraction, shown $\times$100) and \texttt{diversity} over the run's online-phase refresh rows (phase = online, or env\_steps $>$ 0 when there is no phase column); then mean $\pm$ CI over seeds.",
+            "Success: each seed's final success_once rate. Redund. % and Diversity: per run, the mean of selection.csv's `redundancy` (a fraction, shown x100) and `diversity` over the run's online-phase refresh rows (phase = online, or env_steps > 0 when there is no phase column); then mean [95% CI] over seeds.",
+            r"Success: each seed's final success\_once rate. Redund.\,\% and Diversity: per run, the mean of selection.csv's \texttt{redundancy} (a fraction, shown $\times$100) and \texttt{diversity} over the run's online-phase refresh rows (phase = online, or env\_steps $>$ 0 when there is no phase column); then mean [95\% CI] over seeds.",
         ),
         Note(
             "Uniform Replay is the `dt` method (no active selection); the DT method logs the same diagnostics on its uniformly drawn windows, so its Redund./Diversity are comparable with the other rows.",
@@ -137,7 +137,7 @@ def ablation_table(report: Report, runs: pd.DataFrame, opts: ReportOptions, pape
         cells=cells,
         expected_n=opts.expected_seeds,
         latex_label="tab:ablation_nut",
-        caption_tex=r"Ablation on \emph{Nut Assembly} (mean $\pm$ CI over seeds). \emph{Diversity} and \emph{Redundancy} as logged in selection.csv by each method's sampler.",
+        caption_tex=r"Ablation on \emph{Nut Assembly} (mean [95\% CI] over seeds). \emph{Diversity} and \emph{Redundancy} as logged in selection.csv by each method's sampler.",
         notes=notes,
         paper=paper_cells,
         missing_note=Note(
@@ -148,5 +148,5 @@ def ablation_table(report: Report, runs: pd.DataFrame, opts: ReportOptions, pape
     report.table(
         "The paper's tables",
         table,
-        "Nut Assembly ablation: final success (higher is better), redundancy of the selected windows (lower is better) and their diversity (higher is better) per E²DT variant, mean ± 95% CI over seeds; bold marks the best per column.",
+        "Nut Assembly ablation: final success (higher is better), redundancy of the selected windows (lower is better) and their diversity (higher is better) per E²DT variant, mean [95% CI] over seeds; bold marks the best per column.",
     )

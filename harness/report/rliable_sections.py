@@ -164,8 +164,8 @@ def probability_of_improvement_table(report: Report, per_group: dict[str, dict[s
         ci_note=False,
         notes=[
             Note(
-                f"Cells: P({ref} > Y) (rliable's probability of improvement: per task the Mann-Whitney U statistic of {ref}'s seeds over Y's divided by the number of seed pairs, averaged over the group's tasks) ± half the width of its 95% stratified independent bootstrap CI; n = the smaller of the two methods' seed counts.",
-                f"Cells: P({ref_tex} $>$ Y) (rliable's probability of improvement: per task the Mann-Whitney U statistic of {ref_tex}'s seeds over Y's divided by the number of seed pairs, averaged over the group's tasks) $\\pm$ half the width of its 95\\% stratified independent bootstrap CI; n = the smaller of the two methods' seed counts.",
+                f"Cells: P({ref} > Y) (rliable's probability of improvement: per task the Mann-Whitney U statistic of {ref}'s seeds over Y's divided by the number of seed pairs, averaged over the group's tasks) with [low, high] its 95% stratified independent bootstrap CI; n = the smaller of the two methods' seed counts.",
+                f"Cells: P({ref_tex} $>$ Y) (rliable's probability of improvement: per task the Mann-Whitney U statistic of {ref_tex}'s seeds over Y's divided by the number of seed pairs, averaged over the group's tasks) with [low, high] its 95\\% stratified independent bootstrap CI; n = the smaller of the two methods' seed counts.",
             )
         ],
     )

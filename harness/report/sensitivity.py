@@ -206,7 +206,7 @@ def sensitivity_section(report: Report, records: Records, opts: ReportOptions) -
             report.table(
                 section,
                 table,
-                f"Mean final success (%) of {method_label('e2dt')} on {task} at each value of each swept parameter (k/N, eta, H, K), ± 95% CI over the runs (seeds x trials) at that value, and how many runs that is; '(the default)' marks the config's default value.",
+                f"Mean final success (%) of {method_label('e2dt')} on {task} at each value of each swept parameter (k/N, eta, H, K), [95% CI] over the runs (seeds x trials) at that value, and how many runs that is; '(the default)' marks the config's default value.",
             )
             report.figure(
                 section,

@@ -8,7 +8,7 @@ scores only (adding a method or a task to the records changes no other number).
 
 Conventions:
     CI        95% percentile interval of `reps` stratified-bootstrap replicates (rliable's
-              default method), reported as (low, high); tables print mean ± (high - low) / 2.
+              default method), reported as (low, high); tables print mean [low, high].
     n < 2     no CI (a bootstrap of one run is a point): low = high = NaN.
     IQM       rliable's `metrics.aggregate_iqm` (25% trimmed mean over runs x tasks); the
               statistics handed to the bootstrap are vectorised equivalents of rliable's

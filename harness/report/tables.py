@@ -1,6 +1,7 @@
 """A table model (rows x columns of estimates) rendered as Markdown and as LaTeX (booktabs).
 
-A cell is an `Estimate` (printed as `mean ± half-width`), a `TextCell` (already formatted),
+A cell is an `Estimate` (printed as `mean [low, high]`, its 95% CI itself: intervals of a few
+seeds are often asymmetric, e.g. 33.3 [0.0, 50.0]), a `TextCell` (already formatted),
 or None: no runs, printed "—" (LaTeX "---") with a footnote; nothing is ever filled in. An
 estimate over fewer seeds than expected carries an inline flag `[n=3/5]` (LaTeX
 `\\textsuperscript{n=3/5}`) and a footnote. The best mean of a column is bold (ties at the
@@ -8,7 +9,8 @@ printed precision are all bold) when at least two rows of that column have numbe
 are not all equal.
 
 With paper values (`--compare-paper`), each column with any paper value becomes three:
-ours, the paper's number, and the difference ours - paper (same units).
+ours, the paper's number in the paper's own form (`mean ± CI`, headed "paper ±"), and the
+difference ours - paper (same units).
 """
 
 from __future__ import annotations
@@ -130,17 +132,11 @@ def format_number(value: float, decimals: int) -> str:
     return f"{value:.{decimals}f}"
 
 
-def _estimate_md(est: Estimate, decimals: int) -> str:
+def format_estimate(est: Estimate, decimals: int) -> str:
+    """`mean [low, high]` (the same text in Markdown and LaTeX); `mean` alone without an interval."""
     text = format_number(est.value, decimals)
     if est.has_ci:
-        text += f" ± {format_number(est.half_width, decimals)}"
-    return text
-
-
-def _estimate_tex(est: Estimate, decimals: int) -> str:
-    text = format_number(est.value, decimals)
-    if est.has_ci:
-        text += f" $\\pm$ {format_number(est.half_width, decimals)}"
+        text += f" [{format_number(est.low, decimals)}, {format_number(est.high, decimals)}]"
     return text
 
 
@@ -150,7 +146,7 @@ def _cell_md(table: Table, row: Row, column: Column, bold: set[tuple[str, str]])
         return MISSING_MD
     if isinstance(cell, TextCell):
         return escape_markdown(cell.md)
-    text = _estimate_md(cell, column.decimals)
+    text = format_estimate(cell, column.decimals)
     if (row.key, column.key) in bold:
         text = f"**{text}**"
     if table.flagged(cell):
@@ -164,7 +160,7 @@ def _cell_tex(table: Table, row: Row, column: Column, bold: set[tuple[str, str]]
         return MISSING_TEX
     if isinstance(cell, TextCell):
         return cell.tex
-    text = _estimate_tex(cell, column.decimals)
+    text = format_estimate(cell, column.decimals)
     if (row.key, column.key) in bold:
         text = f"\\textbf{{{text}}}"
     if table.flagged(cell):
@@ -194,12 +190,12 @@ def _notes(table: Table) -> list[Note]:
     if table.ci_note and any(isinstance(e, Estimate) and e.has_ci for e in table.cells.values()):
         notes.append(
             Note(
-                "± is half the width of the 95% stratified-bootstrap CI (rliable, percentile) of the mean over seeds; seeds are the runs; exact bounds are in results.csv.",
-                r"$\pm$: half the width of the 95\% stratified-bootstrap CI (rliable, percentile) of the mean over seeds; seeds are the runs; exact bounds are in results.csv.",
+                "[low, high]: the 95% stratified-bootstrap CI (rliable, percentile) of the mean over seeds; seeds are the runs; unrounded bounds are in results.csv.",
+                r"[low, high]: the 95\% stratified-bootstrap CI (rliable, percentile) of the mean over seeds; seeds are the runs; unrounded bounds are in results.csv.",
             )
         )
     if table.any_single_seed():
-        notes.append(Note("A cell of a single seed has no ± (no interval from one run).", r"A cell of a single seed has no $\pm$ (no interval from one run)."))
+        notes.append(Note("A cell of a single seed has no [low, high] (no interval from one run).", "A cell of a single seed has no [low, high] (no interval from one run)."))
     for n in table.flag_counts():
         notes.append(
             Note(
@@ -212,8 +208,8 @@ def _notes(table: Table) -> list[Note]:
     if table.paper is not None:
         notes.append(
             Note(
-                "paper: the paper's value (reports/paper_values.yaml; — where the paper has none); Δ: ours minus the paper's, in the column's units.",
-                r"paper: the paper's value (reports/paper\_values.yaml; --- where the paper has none); $\Delta$: ours minus the paper's, in the column's units.",
+                "paper ±: the paper's value in the paper's own form, mean ± its CI (reports/paper_values.yaml; — where the paper has none); Δ: ours minus the paper's mean, in the column's units.",
+                r"paper $\pm$: the paper's value in the paper's own form, mean $\pm$ its CI (reports/paper\_values.yaml; --- where the paper has none); $\Delta$: ours minus the paper's mean, in the column's units.",
             )
         )
     return notes + table.notes
@@ -229,7 +225,7 @@ def render_markdown(table: Table, heading: str = "###") -> str:
         header.append(escape_markdown(column.label))
         align.append("--:")
         if column.key in compared:
-            header += [f"{escape_markdown(column.label)} paper", f"{escape_markdown(column.label)} Δ"]
+            header += [f"{escape_markdown(column.label)} paper ±", f"{escape_markdown(column.label)} Δ"]
             align += ["--:", "--:"]
     lines = [f"{heading} {table.title}", "", "| " + " | ".join(header) + " |", "|" + "|".join(align) + "|"]
     for row in table.rows:
@@ -260,7 +256,7 @@ def render_latex(table: Table) -> str:
         if column.key in compared:
             spec += "ccc"
             top.append(f"\\multicolumn{{3}}{{c}}{{\\textbf{{{column.label_tex}}}}}")
-            sub += ["ours", "paper", r"$\Delta$"]
+            sub += ["ours", r"paper $\pm$", r"$\Delta$"]
             rules.append(f"\\cmidrule(lr){{{position}-{position + 2}}}")
             position += 3
         else:
