@@ -35,6 +35,7 @@ from harness.evaluation import Policy, evaluate
 from harness.rng_state import capture_rng_state, restore_rng_state
 from harness.spec import RunSpec
 from harness.store import RunFolder
+from harness.tensorboard_log import ScalarWriter
 
 TRAIN_RESET_SEED_BASE = 1_000_000  # training episode j of run seed s resets with base * (s + 1) + j
 
@@ -114,6 +115,7 @@ class TrainContext:
         self._t0 = time.monotonic()
         self._last_checkpoint = time.monotonic()
         self.logs = {name: CsvLog(folder.csv(name)) for name in ("eval", "train", "selection")}
+        self.tensorboard = ScalarWriter(folder.path)  # every record row also as TensorBoard scalars
 
     # budget and schedule
     @property
@@ -166,6 +168,7 @@ class TrainContext:
             "wall_s": round(self.wall_s, 3),
         }
         self.logs["eval"].append(row)
+        self.tensorboard.write_row("eval", row, step=row["env_steps"])
         self.evals_done += 1
         self.log(f"eval @ {row['env_steps']} env steps: success_once={row['success_once']:.2f} return={row['return']:.2f}")
         self._progress()
@@ -173,10 +176,17 @@ class TrainContext:
 
     # records
     def log_train(self, **row: Any) -> None:
-        self.logs["train"].append({"env_steps": self.env_steps, "wall_s": round(self.wall_s, 3)} | row)
+        self._record("train", {"env_steps": self.env_steps, "wall_s": round(self.wall_s, 3)} | row)
 
     def log_selection(self, **row: Any) -> None:
-        self.logs["selection"].append({"env_steps": self.env_steps, "wall_s": round(self.wall_s, 3)} | row)
+        self._record("selection", {"env_steps": self.env_steps, "wall_s": round(self.wall_s, 3)} | row)
+
+    def _record(self, name: str, row: dict[str, Any]) -> None:
+        """A train/selection row: into its CSV, and into TensorBoard at the run's progress."""
+        self.logs[name].append(row)
+        progress = self.offline_step + self.env_steps
+        self.tensorboard.write_row(name, row, step=progress)
+        self.tensorboard.write({"time/wall_s": self.wall_s, "time/env_steps": float(self.env_steps)}, step=progress)
 
     def log(self, message: str) -> None:
         stamp = datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
@@ -235,6 +245,7 @@ class TrainContext:
         return bundle["method"]
 
     def close(self) -> None:
+        self.tensorboard.close()
         if self._eval_env is not None:
             self._eval_env.close()
 

@@ -7,8 +7,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
+from rich.console import Console, RenderableType
 from rich.markup import escape
+from rich.table import Table
 
 from harness.errors import UserError
 
@@ -23,7 +24,6 @@ def status_command(
 ) -> None:
     """Where the runs under --results stand: state, env steps, last success, wall time, ETA."""
     from harness.budget import load_budgets
-    from harness.console_tables import name_table
     from harness.errors import unknown_choice
     from harness.registry import get_method, get_task
     from harness.run_status import FLAT_HEADERS, GROUP_HEADERS, collect, flat_rows, group_rows, total_line
@@ -42,12 +42,24 @@ def status_command(
         typer.echo(json.dumps(runs_json(runs), indent=1))
         return
     console = Console()
-    if all_:
-        rows = [[escape(c) for c in row] for row in flat_rows(runs)]
-        table = name_table(f"runs in {results}", "run id", FLAT_HEADERS, rows, console.width, whole=("state",))
-    else:
-        rows = [[escape(c) for c in row] for row in group_rows(runs)]
-        table = name_table(f"runs in {results} (--all: one row per run)", "budget/method/task", GROUP_HEADERS, rows, console.width)
-    if runs:
-        console.print(table)
+    if runs and all_:
+        console.print(_table(f"runs in {results}", "run id", FLAT_HEADERS, flat_rows(runs), console.width))
+    elif runs:
+        console.print(_table(f"runs in {results} (--all: one row per run)", "budget/method/task", GROUP_HEADERS, group_rows(runs), console.width))
     console.print(total_line(runs), highlight=False)
+
+
+def _table(title: str, name_header: str, headers: tuple[str, ...], rows: list[list[str]], width: int) -> RenderableType:
+    """A borderless table when every cell fits on one line within `width`; else one block per row."""
+    from harness.console_tables import name_table
+
+    widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate((name_header, *headers))]
+    escaped = [[escape(c) for c in row] for row in rows]
+    if sum(widths) + 2 * len(widths) > width:
+        return name_table(title, name_header, headers, escaped, width=0)  # width 0: the stacked form
+    table = Table(title=title, box=None, padding=(0, 1), pad_edge=False, header_style="bold underline")
+    for header in (name_header, *headers):
+        table.add_column(header, no_wrap=True)
+    for row in escaped:
+        table.add_row(*row)
+    return table

@@ -11,6 +11,7 @@
         log.txt         the run's log
         checkpoints/last.pt, checkpoints/last.prev.pt
         run.lock        held while a process runs it
+        tensorboard/harness/  the records as TensorBoard scalars (harness/tensorboard_log.py)
 """
 
 from __future__ import annotations
