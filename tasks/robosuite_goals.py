@@ -38,6 +38,9 @@ always a success. Per task (obs layout: tasks/README.md; constants read from the
       harness bench goal_agreement --set task=block_stack --set budget=quick --set episodes=10
 
 Observations and goals are float32; thresholds at exactly a boundary may round either way.
+"Exact" is per state: robosuite's observations lag the state its success check reads by one
+physics substep (2 ms), so on the step where an object crosses a threshold (the first success
+step of a falling nut, say) the goal computed from the observation can still disagree.
 """
 
 from __future__ import annotations
