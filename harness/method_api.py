@@ -113,7 +113,7 @@ class TrainContext:
         self.wall_before = 0.0
         self._t0 = time.monotonic()
         self._last_checkpoint = time.monotonic()
-        self.logs = {name: CsvLog(folder.csv(name)) for name in ("eval", "train", "selection")}
+        self.logs = {name: CsvLog(folder.csv(name)) for name in ("eval", "train", "selection", "variants")}
 
     # budget and schedule
     @property
@@ -147,10 +147,7 @@ class TrainContext:
         points = self.budget.eval_points()
         while self.evals_done + 1 < len(points) and self.env_steps >= points[self.evals_done + 1]:
             self.evals_done += 1
-        if self._eval_env is None:
-            self._eval_env = self._eval_env_factory()
-        started = time.monotonic()
-        metrics = evaluate(self._eval_env, policy, self.budget.eval_seeds())
+        metrics, eval_wall_s = self._protocol_evaluation(policy)
         row = {
             "env_steps": points[self.evals_done],
             "env_steps_actual": self.env_steps,
@@ -162,7 +159,7 @@ class TrainContext:
             "length": metrics["length"],
             "max_stage": metrics["max_stage"],
             "episodes": int(metrics["episodes"]),
-            "eval_wall_s": round(time.monotonic() - started, 3),
+            "eval_wall_s": eval_wall_s,
             "wall_s": round(self.wall_s, 3),
         }
         self.logs["eval"].append(row)
@@ -170,6 +167,24 @@ class TrainContext:
         self.log(f"eval @ {row['env_steps']} env steps: success_once={row['success_once']:.2f} return={row['return']:.2f}")
         self._progress()
         return row
+
+    def evaluate_variant(self, name: str, policy: Policy, **extra: float) -> dict[str, Any]:
+        """Evaluate another deployable policy of the method (e.g. a distilled one) with the protocol's
+        evaluator and seeds, outside the schedule; one variants.csv row (`extra`: the method's numbers
+        about it). summary.json's `variants` holds each name's last row; the headline stays eval.csv's."""
+        metrics, eval_wall_s = self._protocol_evaluation(policy)
+        row = {"variant": name, "env_steps": self.env_steps} | {k: metrics[k] for k in ("success_once", "success_at_end", "return", "return_std", "length", "max_stage")}
+        row |= {"episodes": int(metrics["episodes"])} | extra | {"eval_wall_s": eval_wall_s, "wall_s": round(self.wall_s, 3)}
+        self.logs["variants"].append(row)
+        self.log(f"variant {name} eval @ {self.env_steps} env steps: success_once={row['success_once']:.2f} return={row['return']:.2f}")
+        return row
+
+    def _protocol_evaluation(self, policy: Policy) -> tuple[dict[str, float], float]:
+        if self._eval_env is None:
+            self._eval_env = self._eval_env_factory()
+        started = time.monotonic()
+        metrics = evaluate(self._eval_env, policy, self.budget.eval_seeds())
+        return metrics, round(time.monotonic() - started, 3)
 
     # records
     def log_train(self, **row: Any) -> None:

@@ -69,7 +69,17 @@ def summarise(folder_eval_csv: Path, budget_online_steps: int, wall_s: float) ->
         "evaluations": int(len(evals)),
         "env_steps": int(budget_online_steps),
         "wall_s": round(wall_s, 3),
-    }
+    } | _variants(folder_eval_csv.with_name("variants.csv"))
+
+
+def _variants(path: Path) -> dict[str, Any]:
+    """{"variants": {name: its last variants.csv row}} when the method evaluated other policies."""
+    import pandas as pd
+
+    if not path.exists() or path.stat().st_size == 0:
+        return {}
+    rows = pd.read_csv(path).groupby("variant", sort=True).tail(1)
+    return {"variants": {str(r.pop("variant")): {k: (v.item() if hasattr(v, "item") else v) for k, v in r.items() if pd.notna(v)} for r in rows.to_dict("records")}}
 
 
 def load_run_dataset(task: Task, budget: Budget, data_dir: Path | None, dataset_path: Path | None) -> OfflineDataset:

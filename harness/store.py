@@ -7,6 +7,7 @@
         eval.csv        one row per evaluation (protocol metrics, see harness/evaluation.py)
         train.csv       the method's training diagnostics
         selection.csv   sampler diagnostics (E²DT and its ablations)
+        variants.csv    evaluations of a method's other deployable policies (SkillTree's distilled tree)
         summary.json    the final numbers, written last: its presence with state=done means done
         log.txt         the run's log
         checkpoints/last.pt, checkpoints/last.prev.pt

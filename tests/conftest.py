@@ -18,3 +18,15 @@ def results_dir(tmp_path):
 @pytest.fixture
 def data_dir(tmp_path):
     return tmp_path / "data"
+
+
+@pytest.fixture
+def one_torch_thread():
+    """One intra-op torch thread for the test, as the harness runs methods (small models are far
+    slower with two threads on a busy 2-core machine)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)

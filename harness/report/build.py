@@ -23,7 +23,7 @@ from harness.report import figures
 from harness.report.headline import headline_section
 from harness.report.index_page import index_markdown
 from harness.report.layout import ABLATION_TASK, MANISKILL, OTHER_GROUP, PAPER_METHODS, SUITES, TABLE_I, TABLE_II, SuiteTable, TaskColumn, group_of, method_order, task_order, variant_row_name
-from harness.report.model import Report, ReportOptions, TaskStats, success_scores
+from harness.report.model import Report, ReportOptions, TaskStats, success_scores, variant_scores
 from harness.report.paper_tables import ablation_table, rows_for, suite_table
 from harness.report.paper_values import default_paper_values_file, load_paper_values
 from harness.report.records import filter_records, load_records
@@ -91,6 +91,7 @@ def main_rows(runs: pd.DataFrame, variants: bool) -> pd.DataFrame:
 def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskStats, opts: ReportOptions, paper: list | None) -> None:
     """Tables I and II, Table III, the ManiSkill figure, and the tasks in none of the paper's tables."""
     section = "The paper's tables"
+    variants = TaskStats(variant_scores(main), opts.reps)
     for suite, sentence in (
         (TABLE_I, "RoboSuite: mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task."),
         (TABLE_II, "Real-robot tasks: mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task."),
@@ -99,7 +100,7 @@ def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskSt
         if not columns:
             continue
         suite_methods = {m for (m, t) in scores if any(c.task == t for c in columns)}
-        suite_table(report, suite, columns, rows_for(suite_methods, opts, PAPER_METHODS), stats, opts, paper, section, sentence)
+        suite_table(report, suite, columns, rows_for(suite_methods, opts, PAPER_METHODS), stats, opts, paper, section, sentence, variants)
     if opts.tasks is None or any(t in opts.tasks for t in (ABLATION_TASK,)):
         ablation_table(report, main, opts, paper)
     columns = [c for c in MANISKILL.columns if opts.tasks is None or c.task in opts.tasks]
@@ -119,6 +120,7 @@ def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskSt
             None,
             section,
             "Tasks found in the records that are not in the paper's tables: mean final success (%) over seeds, ± half-width of the 95% stratified-bootstrap CI.",
+            variants,
         )
 
 

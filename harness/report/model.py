@@ -3,6 +3,7 @@ results.csv, and the per-(method, task) statistics shared by several tables."""
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -75,6 +76,14 @@ def success_scores(runs: pd.DataFrame) -> dict[tuple[str, str], pd.Series]:
     for (method, task), group in runs.groupby(["method", "task"], sort=True):
         out[(str(method), str(task))] = group.set_index("seed")["final_success"].sort_index()
     return out
+
+
+def variant_scores(runs: pd.DataFrame) -> dict[tuple[str, str], pd.Series]:
+    """("method:variant", task) -> final success of a method's other deployable policy (records'
+    `variants`, e.g. skilltree:distilled) indexed by seed, sorted by seed."""
+    rows = [(f"{m}:{name}", t, seed, value) for m, t, seed, text in zip(runs["method"], runs["task"], runs["seed"], runs["variants"], strict=True) for name, value in json.loads(text or "{}").items()]
+    frame = pd.DataFrame(rows, columns=["method", "task", "seed", "final_success"])
+    return success_scores(frame)
 
 
 class TaskStats:

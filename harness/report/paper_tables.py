@@ -23,7 +23,16 @@ def paper_cells_of(values: list[PaperValue] | None, table: str, metric: str, col
 
 
 def suite_table(
-    report: Report, suite: SuiteTable, columns: list[TaskColumn], methods: list[str], stats: TaskStats, opts: ReportOptions, paper: list[PaperValue] | None, section: str, sentence: str
+    report: Report,
+    suite: SuiteTable,
+    columns: list[TaskColumn],
+    methods: list[str],
+    stats: TaskStats,
+    opts: ReportOptions,
+    paper: list[PaperValue] | None,
+    section: str,
+    sentence: str,
+    variants: TaskStats | None = None,
 ) -> dict[tuple[str, str], Estimate | None]:
     cells: dict[tuple[str, str], Estimate | None] = {}
     for method in methods:
@@ -38,6 +47,7 @@ def suite_table(
             r"Success: each seed's final evaluation success\_once rate (summary.json final\_success\_once); seeds are the runs.",
         )
     ]
+    notes += variant_notes(report, suite.key, columns, methods, variants)
     if paper is not None and not paper_cells:
         notes.append(Note("The paper prints no numbers for this table (a figure only); nothing to compare.", "The paper prints no numbers for this table (a figure only); nothing to compare."))
         paper_cells = None
@@ -65,6 +75,31 @@ def suite_table(
     )
     report.table(section, table, sentence)
     return cells
+
+
+def variant_notes(report: Report, key: str, columns: list[TaskColumn], methods: list[str], variants: TaskStats | None) -> list[Note]:
+    """One note per method:variant (a method's other deployable policy, e.g. SkillTree's distilled
+    tree) with runs on the table's tasks: its mean final success beside the method's row, which
+    stays the headline policy's; each value also goes to results.csv (metric success_pct_VARIANT)."""
+    notes = []
+    for name in sorted({m for (m, _t) in (variants.scores if variants else {})}):
+        method, _, variant = name.partition(":")
+        if method not in methods:
+            continue
+        cells = [(c, est) for c in columns if (est := variants.mean(name, c.task)) is not None]  # type: ignore[union-attr]
+        for column, est in cells:
+            report.result(key, column.task, method, f"success_pct_{variant}", est)
+        if cells:
+            md = ", ".join(f"{c.label} {est.value:.1f}" + (f" ± {est.half_width:.1f}" if est.has_ci else "") + f" (n={est.n})" for c, est in cells)
+            tex = ", ".join(f"{escape_latex(c.label)} {est.value:.1f}" + (f" $\\pm$ {est.half_width:.1f}" if est.has_ci else "") + f" (n={est.n})" for c, est in cells)
+            label, label_tex = method_label(method), method_label_tex(method)
+            notes.append(
+                Note(
+                    f"{label}, {variant} policy (summary.json variants; its row is the headline policy): {md}.",
+                    f"{label_tex}, {escape_latex(variant)} policy (summary.json variants; its row is the headline policy): {tex}.",
+                )
+            )
+    return notes
 
 
 def rows_for(methods_found: set[str], opts: ReportOptions, base: tuple[str, ...]) -> list[str]:

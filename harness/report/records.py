@@ -8,7 +8,8 @@ over training.
 Frames:
     runs        one row per run: run_id, budget, task, method, variant, seed, overrides (JSON),
                 git_commit, final_success (fraction in [0, 1]), redundancy, diversity,
-                selection_rows
+                selection_rows, variants (JSON {name: success_once} of the method's other
+                deployable policies, summary.json `variants`, e.g. SkillTree's distilled tree)
     evals       one row per evaluation: run_id, budget, task, method, variant, seed, env_steps,
                 success_once
 `redundancy` / `diversity`: the mean of selection.csv's columns over the run's online-phase
@@ -29,7 +30,7 @@ import pandas as pd
 from harness.errors import UserError
 from harness.store import DONE, RunFolder, RunStore
 
-RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows"]
+RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants"]
 EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once"]
 
 
@@ -93,6 +94,7 @@ def _load_one(folder: RunFolder) -> tuple[dict[str, Any], pd.DataFrame, dict[str
         "redundancy": redundancy,
         "diversity": diversity,
         "selection_rows": rows,
+        "variants": json.dumps({str(k): float(v["success_once"]) for k, v in (summary.get("variants") or {}).items() if isinstance(v, dict) and "success_once" in v}, sort_keys=True),
     }
     eval_path = folder.csv("eval")
     if not eval_path.exists():
