@@ -6,8 +6,9 @@ bench_encoder         `bench encoder`: a DT update with state vs RGB-D observati
 expert_success        `bench expert`: a task's scripted expert, success rate and return
 maniskill_throughput  `bench maniskill_throughput`: ManiSkill env steps/s, harness adapter vs raw
 goal_agreement        `bench goal_agreement`: HER's goal reward vs robosuite's success check
+bench_synther         `bench synther`: one SynthER retrain + refill cycle, its cost and fidelity
 
 benchmarks/ may import harness, methods and tasks; nothing under methods/ or tasks/ imports it.
 """
 
-from benchmarks import bench_dpp, bench_encoder, bench_sampler, expert_success, goal_agreement, maniskill_throughput  # noqa: F401
+from benchmarks import bench_dpp, bench_encoder, bench_sampler, bench_synther, expert_success, goal_agreement, maniskill_throughput  # noqa: F401

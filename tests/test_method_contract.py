@@ -15,7 +15,7 @@ from harness.spec import RunSpec
 from harness.store import PARTIAL, RunStore
 from tests.crash_helpers import killed_after_evaluation
 
-TIMINGS = ("wall_s", "eval_wall_s", "embed_s", "uncertainty_s", "quality_s", "dpp_s", "refresh_s")
+TIMINGS = ("wall_s", "eval_wall_s", "embed_s", "uncertainty_s", "quality_s", "dpp_s", "refresh_s", "diffusion_s", "sample_s")
 METHODS = method_names()
 
 

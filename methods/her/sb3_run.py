@@ -14,6 +14,10 @@ in `checkpoints/`, then `ctx.save_checkpoint` records their names; files of olde
 than the backup are deleted. A resumed run re-resets the episode that had just started with the
 same reset seed, so it continues exactly as the uninterrupted run would.
 
+A SAC variant adds its own parts through an `SB3Extension` (SynthER: methods/synther/run.py):
+extra SAC arguments, a step after the logs are loaded, a step after each online env step, and
+files of its own in each checkpoint.
+
 Logged offline episodes lack the observation after their last action (`Trajectory` stores only
 the observations before each action), so each contributes its first T - 1 transitions.
 """
@@ -33,6 +37,27 @@ from harness.rng_state import capture_rng_state, restore_rng_state
 
 TRAIN_COLUMNS = ("phase", "updates", "actor_loss", "critic_loss", "ent_coef", "episode_return", "episode_success")
 LOSS_KEYS = {"actor_loss": "train/actor_loss", "critic_loss": "train/critic_loss", "ent_coef": "train/ent_coef"}
+
+
+class SB3Extension:
+    """What a SAC variant adds to `train_sb3`; the base class adds nothing."""
+
+    def sac_kwargs(self, kwargs: dict[str, Any]) -> dict[str, Any]:
+        return kwargs
+
+    def after_logs_loaded(self, model: Any) -> None:
+        """Fresh runs only: the offline logs are in the replay buffer, no gradient step taken yet."""
+
+    def on_env_step(self, model: Any) -> None:
+        """After each online env step, inside SB3's `on_step` callback: before SB3 stores that
+        step's transition and before its gradient steps."""
+
+    def checkpoint_files(self, tag: str) -> dict[str, bytes]:
+        """Extra files for the checkpoint `tag`: name (starting with `sb3_`) -> contents."""
+        return {}
+
+    def restore(self, files: list[Path]) -> None:
+        """A resumed run: the files `checkpoint_files` wrote for the checkpoint being resumed."""
 
 
 class SB3Policy:
@@ -124,8 +149,9 @@ def last_losses(model: Any) -> dict[str, float]:
 class Checkpointer:
     """SB3 files first (atomic, versioned), then the harness checkpoint naming them."""
 
-    def __init__(self, ctx: TrainContext, model: Any, kept: list[list[str]]) -> None:
+    def __init__(self, ctx: TrainContext, model: Any, kept: list[list[str]], extension: SB3Extension | None = None) -> None:
         self.ctx, self.model = ctx, model
+        self.extension = extension or SB3Extension()
         self.kept = kept  # file names of the last two checkpoints (current, backup)
 
     def save(self, phase: str) -> None:
@@ -139,7 +165,11 @@ class Checkpointer:
         self.model.save_replay_buffer(replay_bytes)
         write_bytes_atomic(folder / names[0], model_bytes.getvalue())
         write_bytes_atomic(folder / names[1], replay_bytes.getvalue())
-        ctx.save_checkpoint({"phase": phase, "sb3_model": names[0], "sb3_replay": names[1], "kept": [names] + self.kept[:1]})
+        extra = self.extension.checkpoint_files(tag)
+        for name, data in extra.items():
+            write_bytes_atomic(folder / name, data)
+        names += list(extra)
+        ctx.save_checkpoint({"phase": phase, "sb3_model": names[0], "sb3_replay": names[1], "extra": list(extra), "kept": [names] + self.kept[:1]})
         self.kept = [names] + self.kept[:1]
         keep = {n for group in self.kept for n in group}
         for path in folder.glob("sb3_*"):
@@ -147,7 +177,7 @@ class Checkpointer:
                 path.unlink(missing_ok=True)
 
 
-def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpointer) -> Any:
+def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpointer, extension: SB3Extension) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
     class HarnessCallback(BaseCallback):
@@ -166,6 +196,7 @@ def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpoint
             self.last_step_done = False
 
         def _on_step(self) -> bool:
+            extension.on_env_step(self.model)
             info = self.locals["infos"][0]
             done = bool(self.locals["dones"][0])
             self.episode_return += float(info.get("shaped_reward", self.locals["rewards"][0]))
@@ -180,13 +211,14 @@ def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpoint
     return HarnessCallback()
 
 
-def train_sb3(ctx: TrainContext, goal_conditioned: bool) -> None:
+def train_sb3(ctx: TrainContext, goal_conditioned: bool, extension: SB3Extension | None = None) -> None:
     from stable_baselines3 import SAC
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     cfg = ctx.config
+    extension = extension or SB3Extension()
     saved = ctx.load_checkpoint()
     rng = capture_rng_state()  # building the model draws initial weights: restore the run's RNGs after
 
@@ -195,10 +227,11 @@ def train_sb3(ctx: TrainContext, goal_conditioned: bool) -> None:
     vec_env = DummyVecEnv([lambda: Monitor(env)])
     folder = ctx.folder.checkpoint_dir
     if saved is None:
-        model = SAC("MultiInputPolicy" if goal_conditioned else "MlpPolicy", vec_env, **sac_kwargs(cfg, ctx, goal_conditioned))
+        model = SAC("MultiInputPolicy" if goal_conditioned else "MlpPolicy", vec_env, **extension.sac_kwargs(sac_kwargs(cfg, ctx, goal_conditioned)))
         model.action_space.seed(ctx.spec.seed)
         added = load_offline_logs(model, ctx, env if goal_conditioned else None)
         ctx.log(f"replay buffer: {added} offline transitions from {len(ctx.dataset.trajectories)} logged episodes (capacity {model.buffer_size})")
+        extension.after_logs_loaded(model)
         kept: list[list[str]] = []
     else:
         missing = [n for n in (saved["sb3_model"], saved["sb3_replay"]) if not (folder / n).exists()]
@@ -207,10 +240,11 @@ def train_sb3(ctx: TrainContext, goal_conditioned: bool) -> None:
         model = SAC.load(folder / saved["sb3_model"], env=vec_env, device=ctx.device, force_reset=False)
         model.load_replay_buffer(folder / saved["sb3_replay"], truncate_last_traj=False)
         kept = saved["kept"]
+        extension.restore([folder / n for n in saved.get("extra", [])])
         restore_rng_state(rng)
     model.set_logger(configure(str(Path(ctx.folder.path) / "tensorboard"), ["tensorboard"]))
     policy = SB3Policy(model, env.goal_obs if goal_conditioned else None)
-    checkpointer = Checkpointer(ctx, model, kept)
+    checkpointer = Checkpointer(ctx, model, kept, extension)
 
     # offline gradient steps on the logs
     chunk = max(1, int(cfg["offline_log_every"]))
@@ -234,7 +268,7 @@ def train_sb3(ctx: TrainContext, goal_conditioned: bool) -> None:
             vec_env.seed(TRAIN_RESET_SEED_BASE * (ctx.spec.seed + 1) + ctx.train_episodes - 1)
             model._last_obs = vec_env.reset()
             model._last_episode_starts = np.ones((1,), dtype=bool)
-        model.learn(total_timesteps=ctx.online_steps_left, callback=make_callback(ctx, policy, checkpointer), reset_num_timesteps=first, tb_log_name="online")
+        model.learn(total_timesteps=ctx.online_steps_left, callback=make_callback(ctx, policy, checkpointer, extension), reset_num_timesteps=first, tb_log_name="online")
     ctx.evaluate_if_due(policy)
     checkpointer.save("done")
     vec_env.close()
