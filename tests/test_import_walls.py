@@ -81,3 +81,19 @@ def test_the_rooms_of_methods_form_no_circle():
     circles = [c for room in sorted(arrows) if (c := circle_from(room, (room,)))]
     assert not circles, " -> ".join(circles[0])
     assert "methods.dt.sampling" not in arrows.get("methods.dt", set())  # the learner's loop takes its sampler from the table
+
+
+SYNTHER_MATHS = ("edm", "denoiser", "normalizer", "diffusion", "fidelity")
+
+
+@pytest.mark.parametrize("name", SYNTHER_MATHS)
+def test_synthers_maths_imports_no_learner(name):
+    path = ROOT / "methods" / "synther" / f"{name}.py"
+    third_party = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            third_party |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            third_party.add(node.module.split(".")[0])
+    assert "stable_baselines3" not in third_party
+    assert all(t in {f"methods.synther.{m}" for m in SYNTHER_MATHS} for t in _imports(path) if _under(t, "methods")), _imports(path)

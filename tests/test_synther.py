@@ -135,7 +135,9 @@ def test_cli_smoke_run_on_lift_logs_retrains_with_their_fidelity(tmp_path):
     for column in ("w1", "dyn_err", "dyn_err_real", "diffusion_s", "sample_s"):
         assert np.isfinite(retrains[column]).all() and (retrains[column] >= 0).all(), column
     online = train[train["phase"] == "online"]
-    assert online["updates"].iloc[-1] == 20 + 2 * (80 - 10)  # 20 offline + UTD 2 after learning_starts 10
+    # 20 offline + UTD 2 per env step after learning_starts 10; the budget's last step ends
+    # SB3's learn before its gradient phase (as for sac)
+    assert online["updates"].iloc[-1] == 20 + 2 * (80 - 10 - 1)
 
 
 def _records(folder):
