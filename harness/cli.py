@@ -152,6 +152,7 @@ def run_command(
 
         rows = [[escape(spec.run_id), state] for spec, state in job_states(specs, results)]
         console.print(name_table(f"{len(specs)} job(s) in {results}", "run id", ("state",), rows, console.width))
+        _dry_run_tasks(specs)
         return
     check_writable(results, "--results")
     preflight([spec for spec, state in job_states(specs, results) if state != "done"], data_dir, dataset)
@@ -164,6 +165,17 @@ def run_command(
         console.print(line, soft_wrap=True, highlight=False)
     if failed:
         raise SystemExit(1)  # some job failed; the table says which and why
+
+
+def _dry_run_tasks(specs: list) -> None:
+    """Tasks that can check their hardware without moving it (the real-robot tasks: connect, read
+    and print the state) do so under `harness run --dry-run`."""
+    from harness.registry import get_task
+
+    for name in dict.fromkeys(spec.task for spec in specs):
+        check = getattr(get_task(name), "dry_run", None)
+        if check is not None:
+            check(lambda line: console.print(line, soft_wrap=True, highlight=False))
 
 
 @app.command("export")
