@@ -2,3 +2,4 @@
 import tasks.maniskill_tasks  # noqa: F401
 import tasks.real_tasks  # noqa: F401
 import tasks.robosuite_tasks  # noqa: F401
+import tasks.twin_tasks  # noqa: F401

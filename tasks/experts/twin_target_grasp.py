@@ -1,0 +1,81 @@
+"""Scripted expert of the simulated Target Grasp twin (privileged state, closed-loop).
+
+Top-down grasp of the target cube across two faces (the gripper's yaw matched to the cube's,
+modulo 90 deg, the nearest): hover 5 cm above it while aligning, descend once within 4 mm and
+4 deg, close at the grasp height, then lift 6 cm and turn the wrist 40 deg (the cube turns with
+it) and hold. A close that shuts the fingers on nothing re-opens and re-tries from the hover.
+The only memory is the close timer and the yaw at the grasp."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from tasks.twin_env import STEP_M, STEP_RAD, rotation, rotation_error
+
+HOVER_M = 0.05
+GRASP_DZ = 0.004  # grip site above the cube's centre at the grasp
+ALIGN_M = 0.004
+ALIGN_RAD = np.radians(4.0)
+CLOSE_STEPS = 4
+LIFT_M = 0.06
+TURN_RAD = np.radians(40.0)
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+class TwinTargetGraspExpert:
+    def __init__(self) -> None:
+        self.closing = 0
+        self.grasp_yaw: float | None = None
+
+    def reset(self, env: gym.Env, rng: np.random.Generator) -> None:
+        self.closing = 0
+        self.grasp_yaw = None
+
+    def act(self, obs: np.ndarray, env: gym.Env) -> np.ndarray:
+        sim = env.unwrapped
+        target = sim.target_index
+        grip, grip_yaw = sim.grip_pos(), sim.grip_yaw()
+        cube = sim.item_pos(target)
+        if sim.grasped(target) and self.closing >= CLOSE_STEPS:
+            if self.grasp_yaw is None:
+                self.grasp_yaw = grip_yaw
+            goal = np.array([cube[0], cube[1], sim._rest_z + LIFT_M + GRASP_DZ + 0.005])
+            goal[:2] = grip[:2]  # lift straight up
+            return self._servo(sim, grip, grip_yaw, goal, self.grasp_yaw + TURN_RAD, 1.0)
+        self.grasp_yaw = None
+        face_yaw = sim.item_yaw(target)
+        yaw = face_yaw + np.pi / 2 * round(_wrap(grip_yaw - face_yaw) / (np.pi / 2))
+        xy_error = float(np.linalg.norm(cube[:2] - grip[:2]))
+        aligned = xy_error <= ALIGN_M and abs(_wrap(yaw - grip_yaw)) <= ALIGN_RAD
+        grasp_z = cube[2] + GRASP_DZ
+        if self.closing > 0:
+            self.closing += 1
+            if self.closing > CLOSE_STEPS and not sim.grasped(target):
+                self.closing = -6  # open again and re-try after a few steps
+            return self._servo(sim, grip, grip_yaw, np.array([cube[0], cube[1], grasp_z]), yaw, 1.0)
+        if self.closing < 0:
+            self.closing += 1
+            return self._servo(sim, grip, grip_yaw, np.array([cube[0], cube[1], cube[2] + HOVER_M]), yaw, -1.0)
+        if aligned and abs(grip[2] - grasp_z) <= 0.003:
+            self.closing = 1
+            return self._servo(sim, grip, grip_yaw, np.array([cube[0], cube[1], grasp_z]), yaw, 1.0)
+        # funnel: the allowed height above the grasp grows with the misalignment
+        allowed = grasp_z + min(HOVER_M, 4.0 * max(0.0, xy_error - ALIGN_M) + 0.5 * max(0.0, abs(_wrap(yaw - grip_yaw)) - ALIGN_RAD))
+        z = max(grasp_z, min(grip[2], allowed)) if grip[2] > allowed - 0.002 or aligned else allowed
+        if not aligned:
+            z = max(z, allowed)
+        return self._servo(sim, grip, grip_yaw, np.array([cube[0], cube[1], z]), yaw, -1.0)
+
+    @staticmethod
+    def _servo(sim, grip: np.ndarray, grip_yaw: float, goal: np.ndarray, yaw: float, gripper: float) -> np.ndarray:
+        action = np.zeros(7, dtype=np.float32)
+        action[:3] = np.clip((goal - grip) / STEP_M, -1.0, 1.0)
+        desired = rotation(np.array([0.0, 0.0, yaw])) @ np.diag([1.0, -1.0, -1.0])
+        current = sim.data.site_xmat[sim.site].reshape(3, 3)
+        action[3:6] = np.clip(rotation_error(desired, current) / STEP_RAD, -1.0, 1.0)
+        action[6] = gripper
+        return action

@@ -1,0 +1,70 @@
+"""The simulated Target Grasp twin (tasks/twin_env.py): the task contract, the IK tracking of
+end-effector deltas, and the scripted expert's success."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from harness.registry import get_task  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def twin():
+    task = get_task("target_grasp")
+    env = task.make_env(60)
+    yield task, env
+    env.close()
+
+
+def test_contract_seeded_resets_and_observation_layout(twin):
+    task, env = twin
+    assert task.suite == "sim_twin" and env.action_space.shape == (7,) and env.observation_space.dtype == np.float32
+    obs_a, info = env.reset(seed=3)
+    state_a = env.get_state()
+    assert obs_a.shape == env.observation_space.shape == (sum(env.obs_key_sizes),) and info == {"success": False, "stage": 0}
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(5, 7))
+    after_a = [env.step(a)[0] for a in actions]
+    obs_b, _ = env.reset(seed=3)
+    after_b = [env.step(a)[0] for a in actions]
+    np.testing.assert_array_equal(obs_a, obs_b)
+    np.testing.assert_array_equal(np.array(after_a), np.array(after_b))
+    assert np.array_equal(state_a[1:], env.get_state()[1:]) is False  # the state moved with the actions
+    one_hot = obs_a[-3:]
+    assert sorted(one_hot.tolist()) == [0.0, 0.0, 1.0] and int(np.argmax(one_hot)) == env.target_index
+    targets = {env.reset(seed=s)[0][-3:].argmax() for s in range(8)}
+    assert len(targets) > 1
+
+
+def test_end_effector_deltas_are_tracked_by_the_ik(twin):
+    _, env = twin
+    env.reset(seed=0)
+    start = env.grip_pos()
+    for _ in range(4):
+        env.step(np.array([0, 0, -1.0, 0, 0, 0, -1]))  # down 10 mm a step
+    assert abs(start[2] - env.grip_pos()[2] - 0.04) < 0.004 and np.linalg.norm(env.grip_pos()[:2] - start[:2]) < 0.003
+    yaw = env.grip_yaw()
+    for _ in range(4):
+        env.step(np.array([0, 0, 0, 0, 0, 1.0, -1]))  # turn 5 deg a step about the vertical
+    assert abs(np.degrees(env.grip_yaw() - yaw) - 20.0) < 2.0
+    for _ in range(30):
+        env.step(np.array([1.0, 0, 1.0, 0, 0, 0, -1]))  # pushes into the workspace box's corner
+    assert env.target_pos[0] <= 0.24 + 1e-9 and env.target_pos[2] <= 0.13 + 1e-9
+
+
+def test_the_expert_succeeds_and_stages_rise(twin):
+    task, env = twin
+    expert = task.make_expert()
+    for seed in (0, 1):
+        obs, _ = env.reset(seed=seed)
+        expert.reset(env, np.random.default_rng(seed))
+        infos = []
+        for _ in range(60):
+            obs, reward, _, truncated, info = env.step(expert.act(obs, env))
+            infos.append(info)
+        stages = [i["stage"] for i in infos]
+        assert stages[0] == 0 and 1 in stages and infos[-1]["success"] and infos[-1]["stage"] == 2
+        first = next(t for t, i in enumerate(infos) if i["success"])
+        assert all(i["stage"] == 2 for i in infos[first - 9 : first + 1])  # the 10-step dwell
