@@ -17,7 +17,8 @@ from harness.report.paper_values import load_paper_values
 REPO_ROOT = Path(__file__).resolve().parent.parent
 REFERENCE_RESULTS = REPO_ROOT / "reports" / "reference" / "results.csv"
 PAPER_VALUES = REPO_ROOT / "reports" / "paper_values.yaml"
-SUCCESS_ITEMS = ("table1_robosuite", "table2_real_robot", "maniskill_success", "other_tasks")
+SUCCESS_ITEMS = ("table1_robosuite", "table2_real_robot", "table2_real_robot_arm", "maniskill_success", "other_tasks")
+SIM_TWIN_TASKS = ("high_shelf", "stacking", "target_grasp")  # Table II's tasks simulated (the paper ran them on the arm)
 
 
 def reference_success(method: str, task: str, path: Path = REFERENCE_RESULTS) -> tuple[float, float, int] | None:
@@ -85,5 +86,6 @@ def context_line(method: str, task: str, budget: str, final_success: float, resu
     paper = paper_success(method, task, paper_yaml)
     if paper is not None:
         mean, ci = paper
-        parts.append(f"paper {mean / 100:.2f}" + (f" ± {ci / 100:.2f}" if ci is not None else "") + " (budget not stated by the paper)")
+        real_arm = " on the real myCobot 280; this run is its sim twin" if task in SIM_TWIN_TASKS else ""
+        parts.append(f"paper {mean / 100:.2f}" + (f" ± {ci / 100:.2f}" if ci is not None else "") + f" (budget not stated by the paper{real_arm})")
     return "; ".join(parts)

@@ -94,7 +94,9 @@ def test_same_rows_and_columns_as_the_paper_plus_extras(report):
     labels = list(_md_rows(report, "table1_robosuite"))
     assert labels[:7] == ["DT", "HER", "SynthER", "MAPLE", "ReLo", "SkillTree", "E²DT"]
     assert "BC" in labels[7:] and "E²DT Quality-Only" in labels[7:]
-    assert list(_md_rows(report, "table2_real_robot")["DT"]) == ["High-Shelf", "Stacking", "Target Grasp"]
+    assert list(_md_rows(report, "table2_real_robot")["DT"]) == ["High-Shelf (sim twin)", "Stacking (sim twin)", "Target Grasp (sim twin)"]
+    assert "sim twin" in report.files["tables/table2_real_robot.md"].decode().splitlines()[0]
+    assert list(_md_rows(report, "table2_real_robot_arm")["DT"]) == ["High-Shelf", "Stacking", "Target Grasp"]  # the real arm's rows, apart
 
 
 def test_missing_cells_are_dashes_with_a_footnote(report):
@@ -243,3 +245,19 @@ def test_unfinished_runs_are_ignored_and_unreadable_ones_listed(report):
     assert rows["E²DT"]["BlockStack"].startswith("**80.0 ± ")  # the failed seed 7 is not averaged in
     index = report.files["index.md"].decode()
     assert "1 unreadable record(s) skipped" in index and "quick/block_stack/sac/default/seed0: eval.csv is missing" in index
+
+
+def test_table_two_sim_twin_rows_are_labelled_and_kept_apart_from_the_real_arm(tmp_path):
+    root = tmp_path / "results"
+    for seed, final in enumerate((0.4, 0.5, 0.6)):
+        write_run(root, "dt", "target_grasp", seed, (0.0, final / 2, final))
+    write_run(root, "dt", "target_grasp_real", 0, (0.0, 0.1, 0.2))
+    report = build_report(ReportOptions(results=root, out=tmp_path / "out", reps=REPS, compare_paper=True, tasks=["target_grasp", "target_grasp_real"]))
+    twin_text = report.files["tables/table2_real_robot.md"].decode()
+    assert "sim twin" in twin_text.splitlines()[0]
+    twin = _md_rows(report, "table2_real_robot")
+    assert list(twin["DT"]) == ["Target Grasp (sim twin)", "Target Grasp (sim twin) paper", "Target Grasp (sim twin) Δ"]
+    assert twin["DT"]["Target Grasp (sim twin)"].startswith("50.0 ± ") and twin["DT"]["Target Grasp (sim twin) paper"] == "54.7 ± 3.6"
+    real = _md_rows(report, "table2_real_robot_arm")
+    assert real["DT"]["Target Grasp"].startswith("20.0") and real["DT"]["Target Grasp paper"] == "54.7 ± 3.6"
+    assert "sim twin" not in report.files["tables/table2_real_robot_arm.md"].decode()

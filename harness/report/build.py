@@ -22,7 +22,22 @@ from harness.errors import UserError
 from harness.report import figures
 from harness.report.headline import headline_section
 from harness.report.index_page import index_markdown
-from harness.report.layout import ABLATION_TASK, MANISKILL, OTHER_GROUP, PAPER_METHODS, SUITES, TABLE_I, TABLE_II, SuiteTable, TaskColumn, group_of, method_order, task_order, variant_row_name
+from harness.report.layout import (
+    ABLATION_TASK,
+    MANISKILL,
+    OTHER_GROUP,
+    PAPER_METHODS,
+    SUITES,
+    TABLE_I,
+    TABLE_II,
+    TABLE_II_REAL,
+    SuiteTable,
+    TaskColumn,
+    group_of,
+    method_order,
+    task_order,
+    variant_row_name,
+)
 from harness.report.model import Report, ReportOptions, TaskStats, success_scores
 from harness.report.paper_tables import ablation_table, rows_for, suite_table
 from harness.report.paper_values import default_paper_values_file, load_paper_values
@@ -93,7 +108,8 @@ def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskSt
     section = "The paper's tables"
     for suite, sentence in (
         (TABLE_I, "RoboSuite: mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task."),
-        (TABLE_II, "Real-robot tasks: mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task."),
+        (TABLE_II, "Real-robot tasks, **sim twin** (tasks/REAL.md: a MuJoCo myCobot 280 model, not the real arm): mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task. Beside the paper's real-arm numbers these compare a simulation with hardware."),
+        (TABLE_II_REAL, "Real-robot tasks on the real myCobot 280 (`<task>_real`, tasks/REAL.md): mean final success (%) over seeds per method and task, ± half-width of the 95% stratified-bootstrap CI; bold marks the best mean per task."),
     ):
         columns = [c for c in suite.columns if opts.tasks is None or c.task in opts.tasks]
         if not columns:

@@ -69,6 +69,7 @@ class SuiteTable:
     title: str
     paper_label: str  # the LaTeX \label in the paper ("" if the paper has none)
     columns: tuple[TaskColumn, ...]
+    paper_task_suffix: str = ""  # a column's task is the paper value's task plus this (the real-arm table: "_real")
 
 
 TABLE_I = SuiteTable(
@@ -78,12 +79,23 @@ TABLE_I = SuiteTable(
     "tab:sim_robosuite",
     (TaskColumn("block_stack", "BlockStack"), TaskColumn("nut_assembly", "NutAsm"), TaskColumn("door_open", "DoorOpen"), TaskColumn("pick_place", "PickPlace")),
 )
+# Table II's tasks exist twice: as simulated twins (`high_shelf`, `stacking`, `target_grasp`: a MuJoCo
+# myCobot 280 model, labelled "sim twin") and on the real arm (`<task>_real`, tasks/REAL.md). Their
+# rows are never mixed: each has its own table, both beside the paper's Table II under --compare-paper.
 TABLE_II = SuiteTable(
     "table2_real_robot",
     "real_robot",
-    "Table II: real-robot mean success (%)",
+    "Table II: real-robot tasks, sim twin (MuJoCo myCobot 280 model, not the real arm): mean success (%)",
     "tab:real_robot",
-    (TaskColumn("high_shelf", "High-Shelf"), TaskColumn("stacking", "Stacking"), TaskColumn("target_grasp", "Target Grasp")),
+    (TaskColumn("high_shelf", "High-Shelf (sim twin)"), TaskColumn("stacking", "Stacking (sim twin)"), TaskColumn("target_grasp", "Target Grasp (sim twin)")),
+)
+TABLE_II_REAL = SuiteTable(
+    "table2_real_robot_arm",
+    "real_robot_arm",
+    "Table II: real-robot tasks on the real myCobot 280: mean success (%)",
+    "tab:real_robot",
+    (TaskColumn("high_shelf_real", "High-Shelf"), TaskColumn("stacking_real", "Stacking"), TaskColumn("target_grasp_real", "Target Grasp")),
+    paper_task_suffix="_real",
 )
 MANISKILL = SuiteTable(
     "maniskill_success",
@@ -92,11 +104,11 @@ MANISKILL = SuiteTable(
     "fig:sim_maniskill",
     (TaskColumn("pick_cube", "PickCube"), TaskColumn("pick_ycb", "PickYCB"), TaskColumn("stack_cube", "StackCube"), TaskColumn("turn_faucet", "TurnFaucet")),
 )
-SUITES: tuple[SuiteTable, ...] = (TABLE_I, TABLE_II, MANISKILL)
+SUITES: tuple[SuiteTable, ...] = (TABLE_I, TABLE_II, TABLE_II_REAL, MANISKILL)
 OTHER_GROUP = "other"
 ABLATION_TASK = "nut_assembly"
 
-GROUP_TITLES: dict[str, str] = {"robosuite": "RoboSuite", "real_robot": "real robot", "maniskill": "ManiSkill2", OTHER_GROUP: "other tasks"}
+GROUP_TITLES: dict[str, str] = {"robosuite": "RoboSuite", "real_robot": "real-robot tasks (sim twin)", "real_robot_arm": "real robot (myCobot 280)", "maniskill": "ManiSkill2", OTHER_GROUP: "other tasks"}
 
 
 def group_of(task: str) -> str:

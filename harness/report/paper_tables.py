@@ -31,7 +31,7 @@ def suite_table(
             est = stats.mean(method, column.task)
             cells[(method, column.task)] = est
             report.result(suite.key, column.task, method, "success_pct", est, n=0 if est is None else None)
-    paper_cells = paper_cells_of(paper, suite.paper_label, "success_pct") if paper is not None else None
+    paper_cells = paper_cells_of(paper, suite.paper_label, "success_pct", lambda v: v.task + suite.paper_task_suffix) if paper is not None else None
     notes = [
         Note(
             "Success: each seed's final evaluation success_once rate (summary.json final_success_once); seeds are the runs.",
