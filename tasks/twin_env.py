@@ -1,5 +1,7 @@
-"""`TwinTargetGraspEnv`: the simulated twin of Target Grasping on the myCobot 280 model
-(tasks/twin_model.py), in plain MuJoCo. Contract: harness/task_api.py.
+"""The simulated twins of the real-robot tasks on the myCobot 280 model (tasks/twin_model.py), in
+plain MuJoCo: `TwinTargetGraspEnv` (Target Grasping) and `TwinHighShelfEnv` (High-Shelf
+Placement, see its docstring), over `TwinArmEnv` (the arm, its IK tracking and observations).
+Contract: harness/task_api.py. Target Grasp:
 
 - Action Box(-1, 1, (7,)) with the real adapter's meaning (tasks/mycobot_env.py): [dx, dy, dz] x
   10 mm and [drx, dry, drz] x 5 deg per step (world axes) added to the commanded grip-site target,
@@ -69,33 +71,37 @@ def yaw_of(quat_wxyz: np.ndarray) -> float:
     return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
 
 
-class TwinTargetGraspEnv(gym.Env):
+class TwinArmEnv(gym.Env):
+    """The arm, its IK tracking, physics stepping and observation; a task subclass places its
+    items (`_place_items`), observes its goal (`task_obs`) and labels stages and success."""
+
     metadata: dict[str, Any] = {"render_modes": []}
-    stage_names = ("reach", "grasp", "rotate")
+    stage_names: tuple[str, ...] = ()
+    items: tuple[tuple[str, tuple[float, float, float, float]], ...] = ITEMS
+    task_obs_size = 0
+    scene_xml = ""
 
     def __init__(self, horizon: int) -> None:
         if horizon < 1:
             raise ValueError(f"horizon must be >= 1, got {horizon}")
         self.horizon = int(horizon)
-        self.model = mujoco.MjModel.from_xml_string(build_mjcf([(name, rgba, HALF) for name, rgba in ITEMS]))
+        self.model = mujoco.MjModel.from_xml_string(build_mjcf([(name, rgba, HALF) for name, rgba in self.items], self.scene_xml))
         self.data = mujoco.MjData(self.model)
         self._ik = mujoco.MjData(self.model)
         self.site = self.model.site("grip").id
-        self.item_bodies = [self.model.body(name).id for name, _ in ITEMS]
-        self.item_qpos = [self.model.jnt_qposadr[self.model.joint(f"{name}_free").id] for name, _ in ITEMS]
+        self.item_bodies = [self.model.body(name).id for name, _ in self.items]
+        self.item_qpos = [self.model.jnt_qposadr[self.model.joint(f"{name}_free").id] for name, _ in self.items]
         self.pads = (self.model.geom("pad_left").id, self.model.geom("pad_right").id)
-        self.item_geoms = [self.model.geom(name).id for name, _ in ITEMS]
+        self.item_geoms = [self.model.geom(name).id for name, _ in self.items]
         self.limits = self.model.jnt_range[:6]
         self.obs_keys: tuple[str, ...] = ("ee_pos", "ee_rot", "gripper", "joint_angles", "object", "task")
-        self.obs_key_sizes: tuple[int, ...] = (3, 6, 1, 6, 5 * len(ITEMS), len(ITEMS))
+        self.obs_key_sizes: tuple[int, ...] = (3, 6, 1, 6, 5 * len(self.items), self.task_obs_size)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(sum(self.obs_key_sizes),), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
         self.home_joints = self._solve(HOME_POS, self._home_rotation(), np.radians(HOME_JOINTS_DEG), iterations=200)
         self.target_index = 0
         self._t = 0
         self._dwell = 0
-        self._start_yaw = 0.0
-        self._rest_z = HALF
         self.target_pos = HOME_POS.copy()
         self.target_rot = np.eye(3)
         self.joint_command = self.home_joints.copy()
@@ -133,13 +139,7 @@ class TwinTargetGraspEnv(gym.Env):
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:6] = self.home_joints
         self.data.qpos[6:8] = FINGER_OPEN
-        order = rng.permutation(len(ITEMS))
-        for item, mark in zip(range(len(ITEMS)), order, strict=True):
-            xy = MARKS[mark] + rng.uniform(-JITTER_M, JITTER_M, size=2)
-            yaw = rng.uniform(-JITTER_YAW, JITTER_YAW)
-            adr = self.item_qpos[item]
-            self.data.qpos[adr : adr + 7] = [xy[0], xy[1], HALF, np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
-        self.target_index = int(rng.integers(len(ITEMS)))
+        self._place_items(rng)
         self.joint_command = self.home_joints.copy()
         self.data.ctrl[:6] = self.home_joints
         self.data.ctrl[6:8] = FINGER_OPEN
@@ -148,8 +148,7 @@ class TwinTargetGraspEnv(gym.Env):
             mujoco.mj_step(self.model, self.data)
         self.target_pos = self.data.site_xpos[self.site].copy()
         self.target_rot = self.data.site_xmat[self.site].reshape(3, 3).copy()
-        self._start_yaw = self.item_yaw(self.target_index)
-        self._rest_z = float(self.data.xpos[self.item_bodies[self.target_index]][2])
+        self._episode_start()
         self._t = self._dwell = 0
         return self._obs(), {"success": False, "stage": self.stage()}
 
@@ -168,8 +167,7 @@ class TwinTargetGraspEnv(gym.Env):
             mujoco.mj_step(self.model, self.data)
         self._t += 1
         stage = self.stage()
-        self._dwell = self._dwell + 1 if stage == 2 else 0
-        success = self._dwell >= DWELL_STEPS
+        success = self.success(stage)
         reward = 1.0 if success else stage / len(self.stage_names)
         return self._obs(), float(reward), False, self._t >= self.horizon, {"success": bool(success), "stage": int(stage)}
 
@@ -199,13 +197,24 @@ class TwinTargetGraspEnv(gym.Env):
                 touching |= pair & set(self.pads)
         return len(touching) == 2
 
+    def place_item(self, item: int, xy: np.ndarray, yaw: float) -> None:
+        adr = self.item_qpos[item]
+        self.data.qpos[adr : adr + 7] = [xy[0], xy[1], HALF, np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+
+    def _place_items(self, rng: np.random.Generator) -> None:
+        raise NotImplementedError
+
+    def _episode_start(self) -> None:
+        """After the items settled: remember what the stage rule compares against."""
+
+    def task_obs(self) -> np.ndarray:
+        return np.zeros(0)
+
     def stage(self) -> int:
-        target = self.target_index
-        if not self.grasped(target):
-            return 0
-        lifted = self.item_pos(target)[2] >= self._rest_z + LIFT_M
-        turned = abs((self.item_yaw(target) - self._start_yaw + np.pi) % (2 * np.pi) - np.pi) >= TURN_RAD
-        return 2 if lifted and turned else 1
+        raise NotImplementedError
+
+    def success(self, stage: int) -> bool:
+        raise NotImplementedError
 
     def get_state(self) -> np.ndarray:
         return np.concatenate([[self.data.time], self.data.qpos, self.data.qvel, self.joint_command, self.data.ctrl[6:8]])
@@ -214,7 +223,7 @@ class TwinTargetGraspEnv(gym.Env):
         mat = self.data.site_xmat[self.site].reshape(3, 3)
         euler = np.array([np.arctan2(mat[2, 1], mat[2, 2]), np.arcsin(-np.clip(mat[2, 0], -1, 1)), np.arctan2(mat[1, 0], mat[0, 0])])
         objects = []
-        for item in range(len(ITEMS)):
+        for item in range(len(self.items)):
             yaw = self.item_yaw(item)
             objects += [*self.item_pos(item), np.sin(yaw), np.cos(yaw)]
         parts = [
@@ -224,6 +233,85 @@ class TwinTargetGraspEnv(gym.Env):
             [self.finger_opening() / (2 * FINGER_OPEN)],
             self.data.qpos[:6],
             objects,
-            np.eye(len(ITEMS))[self.target_index],
+            self.task_obs(),
         ]
         return np.concatenate(parts).astype(np.float32)
+
+
+class TwinTargetGraspEnv(TwinArmEnv):
+    """Target Grasp: grasp the observed target among two distractors, lift, turn and hold it."""
+
+    stage_names = ("reach", "grasp", "rotate")
+    task_obs_size = len(ITEMS)
+
+    def _place_items(self, rng: np.random.Generator) -> None:
+        for item, mark in enumerate(rng.permutation(len(ITEMS))):
+            self.place_item(item, MARKS[mark] + rng.uniform(-JITTER_M, JITTER_M, size=2), rng.uniform(-JITTER_YAW, JITTER_YAW))
+        self.target_index = int(rng.integers(len(ITEMS)))
+
+    def _episode_start(self) -> None:
+        self._start_yaw = self.item_yaw(self.target_index)
+        self._rest_z = float(self.item_pos(self.target_index)[2])
+
+    def task_obs(self) -> np.ndarray:
+        return np.eye(len(ITEMS))[self.target_index]
+
+    def stage(self) -> int:
+        target = self.target_index
+        if not self.grasped(target):
+            return 0
+        lifted = self.item_pos(target)[2] >= self._rest_z + LIFT_M
+        turned = abs((self.item_yaw(target) - self._start_yaw + np.pi) % (2 * np.pi) - np.pi) >= TURN_RAD
+        return 2 if lifted and turned else 1
+
+    def success(self, stage: int) -> bool:
+        self._dwell = self._dwell + 1 if stage == 2 else 0
+        return self._dwell >= DWELL_STEPS
+
+
+SHELF_XY = np.array([0.14, 0.07])
+SHELF_HALF = np.array([0.035, 0.03, 0.0225])  # top at z = 0.045: 4.5 cm above the table
+SHELF_TOP = 2 * SHELF_HALF[2]
+SPOT_JITTER_M = 0.008
+PLACE_TOLERANCE_M = 0.015
+PLACE_TOLERANCE_RAD = np.radians(10.0)
+OBJECT_MARK = np.array([0.15, -0.06])
+
+
+class TwinHighShelfEnv(TwinArmEnv):
+    """High-Shelf Placement: grasp the cube from the table and place it on the shelf (4.5 cm up) at
+    the observed spot, within 15 mm (xy) and 10 deg (yaw, modulo 90) of the spot's pose, resting on
+    the shelf with the fingers off it."""
+
+    stage_names = ("reach", "grasp", "transport", "place")
+    items = (("object", (0.85, 0.1, 0.1, 1.0)),)
+    task_obs_size = 5  # the spot on the shelf: x, y, z of the cube's centre, sin and cos of its yaw
+    scene_xml = (
+        f'    <geom name="shelf" type="box" size="{SHELF_HALF[0]} {SHELF_HALF[1]} {SHELF_HALF[2]}" '
+        f'pos="{SHELF_XY[0]} {SHELF_XY[1]} {SHELF_HALF[2]}" rgba="0.45 0.35 0.25 1" friction="1.0 0.005 0.0001"/>'
+    )
+
+    def _place_items(self, rng: np.random.Generator) -> None:
+        self.place_item(0, OBJECT_MARK + rng.uniform(-JITTER_M, JITTER_M, size=2), rng.uniform(-JITTER_YAW, JITTER_YAW))
+        self.spot = np.array([*(SHELF_XY + rng.uniform(-SPOT_JITTER_M, SPOT_JITTER_M, size=2)), SHELF_TOP + HALF])
+        self.spot_yaw = float(rng.uniform(-JITTER_YAW, JITTER_YAW))
+
+    def task_obs(self) -> np.ndarray:
+        return np.array([*self.spot, np.sin(self.spot_yaw), np.cos(self.spot_yaw)])
+
+    def placed(self) -> bool:
+        pos = self.item_pos(0)
+        yaw_error = abs((self.item_yaw(0) - self.spot_yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4)
+        resting = abs(pos[2] - self.spot[2]) <= 0.004
+        return resting and float(np.linalg.norm(pos[:2] - self.spot[:2])) <= PLACE_TOLERANCE_M and yaw_error <= PLACE_TOLERANCE_RAD
+
+    def touched(self) -> bool:
+        return any(self.item_geoms[0] in (int(c.geom1), int(c.geom2)) and {int(c.geom1), int(c.geom2)} & set(self.pads) for c in self.data.contact[: self.data.ncon])
+
+    def stage(self) -> int:
+        if self.grasped(0):
+            return 2 if self.item_pos(0)[2] - HALF >= SHELF_TOP + 0.005 else 1
+        return 3 if self.placed() and not self.touched() else 0
+
+    def success(self, stage: int) -> bool:
+        return stage == 3

@@ -15,8 +15,9 @@ FINGER_OPEN = 0.017  # m, each finger's travel from the centre: 34 mm opening
 TABLE_FRICTION = "1.0 0.005 0.0001"
 
 
-def build_mjcf(items: list[tuple[str, tuple[float, float, float, float], float]]) -> str:
-    """The model with free-jointed cubes: (name, rgba, half size) per item."""
+def build_mjcf(items: list[tuple[str, tuple[float, float, float, float], float]], scene: str = "") -> str:
+    """The model with free-jointed cubes, (name, rgba, half size) per item, and `scene`: static
+    world-body XML (e.g. a shelf)."""
     lim = [f"{lo} {hi}" for lo, hi in JOINT_LIMITS_DEG]
     bodies = "\n".join(
         f"""    <body name="{name}" pos="0 0 {half}">
@@ -78,6 +79,7 @@ def build_mjcf(items: list[tuple[str, tuple[float, float, float, float], float]]
         </body>
       </body>
     </body>
+{scene}
 {bodies}
   </worldbody>
   <contact><exclude body1="finger_left" body2="finger_right"/></contact>

@@ -1,6 +1,6 @@
 """Simulated twins of the real-robot suite (paper Table II) on a MuJoCo myCobot 280 model
-(tasks/twin_model.py; tasks/REAL.md, "Simulated twins"). Only Target Grasp exists so far
-(`target_grasp`); High-Shelf and Stacking twins are not built yet.
+(tasks/twin_model.py; tasks/REAL.md, "Simulated twins"): `target_grasp` and `high_shelf`; the
+Stacking twin is not built yet.
 
 Importing this module does not import MuJoCo; `make_env` does.
 """
@@ -16,14 +16,12 @@ from harness.registry import register_task
 from harness.task_api import ExpertPolicy, Task
 
 
-@register_task("target_grasp")
-class TargetGraspTwinTask(Task):
-    """Sim twin: grasp the target cube among two distractors, lift, turn and hold it (myCobot 280 model)."""
+class TwinTask(Task):
+    """A sim twin: its env class and expert class in tasks.twin_env / tasks.experts.twin_target_grasp."""
 
     suite = "sim_twin"
-    paper_name = "Target Grasp"
-    stage_names = ("reach", "grasp", "rotate")
-    default_horizon = 80  # 8 s at 10 Hz; the clean expert succeeds after ~30 steps
+    env_class = ""
+    expert_class = ""
 
     def check_available(self) -> None:
         try:
@@ -37,16 +35,38 @@ class TargetGraspTwinTask(Task):
         if options:
             raise UserError(f"task {self.name!r}: unknown option(s) {sorted(options)} (it takes none)")
         self.check_available()
-        from tasks.twin_env import TwinTargetGraspEnv
+        from tasks import twin_env
 
-        return TwinTargetGraspEnv(horizon)
+        return getattr(twin_env, self.env_class)(horizon)
 
     def make_expert(self) -> ExpertPolicy:
-        from tasks.experts.twin_target_grasp import TwinTargetGraspExpert
+        from tasks.experts import twin_target_grasp
 
-        return TwinTargetGraspExpert()
+        return getattr(twin_target_grasp, self.expert_class)()
 
     def env_args(self, horizon: int) -> dict[str, Any]:
         import mujoco
 
         return super().env_args(horizon) | {"simulator": f"mujoco {mujoco.__version__}", "robot": "myCobot 280 twin (tasks/twin_model.py)", "control_hz": 10}
+
+
+@register_task("target_grasp")
+class TargetGraspTwinTask(TwinTask):
+    """Sim twin: grasp the target cube among two distractors, lift, turn and hold it (myCobot 280 model)."""
+
+    paper_name = "Target Grasp"
+    stage_names = ("reach", "grasp", "rotate")
+    default_horizon = 80  # 8 s at 10 Hz; the clean expert succeeds after ~30 steps
+    env_class = "TwinTargetGraspEnv"
+    expert_class = "TwinTargetGraspExpert"
+
+
+@register_task("high_shelf")
+class HighShelfTwinTask(TwinTask):
+    """Sim twin: place the cube on the 4.5 cm shelf at the observed spot within 15 mm and 10 deg (myCobot 280 model)."""
+
+    paper_name = "High-Shelf"
+    stage_names = ("reach", "grasp", "transport", "place")
+    default_horizon = 100  # 10 s at 10 Hz; the clean expert succeeds after ~37 steps
+    env_class = "TwinHighShelfEnv"
+    expert_class = "TwinHighShelfExpert"

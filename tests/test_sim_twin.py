@@ -68,3 +68,22 @@ def test_the_expert_succeeds_and_stages_rise(twin):
         assert stages[0] == 0 and 1 in stages and infos[-1]["success"] and infos[-1]["stage"] == 2
         first = next(t for t, i in enumerate(infos) if i["success"])
         assert all(i["stage"] == 2 for i in infos[first - 9 : first + 1])  # the 10-step dwell
+
+
+def test_high_shelf_expert_places_the_cube_on_the_observed_spot():
+    task = get_task("high_shelf")
+    env = task.make_env(60)
+    expert = task.make_expert()
+    obs, info = env.reset(seed=4)
+    assert task.suite == "sim_twin" and info["stage"] == 0
+    np.testing.assert_allclose(obs[-5:-2], env.spot, atol=1e-6)  # the spot is observed
+    expert.reset(env, np.random.default_rng(4))
+    infos = []
+    for _ in range(60):
+        obs, _, _, _, info = env.step(expert.act(obs, env))
+        infos.append(info)
+    stages = [i["stage"] for i in infos]
+    first = next(t for t, i in enumerate(infos) if i["success"])
+    assert {1, 2} <= set(stages[:first]) and infos[-1]["success"] and stages[-1] == 3
+    assert np.linalg.norm(env.item_pos(0)[:2] - env.spot[:2]) <= 0.015 and not env.grasped(0)
+    env.close()

@@ -1,4 +1,7 @@
-"""Scripted expert of the simulated Target Grasp twin (privileged state, closed-loop).
+"""Scripted experts of the simulated twins (privileged state, closed-loop): Target Grasp, and
+High-Shelf (`TwinHighShelfExpert`, the same pick, then a carry onto the shelf spot).
+
+Target Grasp:
 
 Top-down grasp of the target cube across two faces (the gripper's yaw matched to the cube's,
 modulo 90 deg, the nearest): hover 5 cm above it while aligning, descend once within 4 mm and
@@ -43,10 +46,19 @@ class TwinTargetGraspExpert:
         if sim.grasped(target) and self.closing >= CLOSE_STEPS:
             if self.grasp_yaw is None:
                 self.grasp_yaw = grip_yaw
-            goal = np.array([cube[0], cube[1], sim._rest_z + LIFT_M + GRASP_DZ + 0.005])
-            goal[:2] = grip[:2]  # lift straight up
-            return self._servo(sim, grip, grip_yaw, goal, self.grasp_yaw + TURN_RAD, 1.0)
+            return self.carry(sim, grip, grip_yaw, cube)
         self.grasp_yaw = None
+        return self.pick(sim, grip, grip_yaw, cube)
+
+    def carry(self, sim, grip: np.ndarray, grip_yaw: float, cube: np.ndarray) -> np.ndarray:
+        """Holding the cube: lift straight up and turn the wrist."""
+        assert self.grasp_yaw is not None
+        goal = np.array([grip[0], grip[1], sim._rest_z + LIFT_M + GRASP_DZ + 0.005])
+        return self._servo(sim, grip, grip_yaw, goal, self.grasp_yaw + TURN_RAD, 1.0)
+
+    def pick(self, sim, grip: np.ndarray, grip_yaw: float, cube: np.ndarray) -> np.ndarray:
+        """Not holding it: align over the cube, descend, close (re-try when the fingers miss)."""
+        target = sim.target_index
         face_yaw = sim.item_yaw(target)
         yaw = face_yaw + np.pi / 2 * round(_wrap(grip_yaw - face_yaw) / (np.pi / 2))
         xy_error = float(np.linalg.norm(cube[:2] - grip[:2]))
@@ -79,3 +91,54 @@ class TwinTargetGraspExpert:
         action[3:6] = np.clip(rotation_error(desired, current) / STEP_RAD, -1.0, 1.0)
         action[6] = gripper
         return action
+
+
+class TwinHighShelfExpert(TwinTargetGraspExpert):
+    """Pick the cube as above; carry it up over the shelf spot (lift first, then across), turn it
+    to the spot's yaw (modulo 90 deg, the nearest), lower it onto the spot, open once it sits on
+    the shelf, and rise away. A cube that falls off is picked again from wherever it lies."""
+
+    CARRY_M = 0.025
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.released = False
+
+    def reset(self, env: gym.Env, rng: np.random.Generator) -> None:
+        super().reset(env, rng)
+        self.released = False
+
+    def act(self, obs: np.ndarray, env: gym.Env) -> np.ndarray:
+        sim = env.unwrapped
+        grip, grip_yaw, cube = sim.grip_pos(), sim.grip_yaw(), sim.item_pos(0)
+        on_table = cube[2] < HALF_TABLE_Z
+        if self.released and not on_table:
+            goal = np.array([grip[0], grip[1], sim.spot[2] + self.CARRY_M + 0.03])
+            return self._servo(sim, grip, grip_yaw, goal, grip_yaw, -1.0)
+        self.released = False
+        return super().act(obs, env)
+
+    def carry(self, sim, grip: np.ndarray, grip_yaw: float, cube: np.ndarray) -> np.ndarray:
+        spot = sim.spot
+        yaw = grip_yaw + _wrap_quarter(sim.spot_yaw - sim.item_yaw(0))
+        offset = grip[2] - cube[2]  # the grip site's height over the cube's centre, as grasped
+        carry_z = spot[2] + offset + self.CARRY_M
+        xy_error = float(np.linalg.norm(spot[:2] - cube[:2]))
+        aligned = xy_error <= ALIGN_M and abs(_wrap(yaw - grip_yaw)) <= ALIGN_RAD
+        if not aligned:
+            if grip[2] < carry_z - 0.005 and xy_error > 0.02:
+                return self._servo(sim, grip, grip_yaw, np.array([grip[0], grip[1], carry_z]), yaw, 1.0)
+            goal = np.array([grip[0] + spot[0] - cube[0], grip[1] + spot[1] - cube[1], carry_z])
+            return self._servo(sim, grip, grip_yaw, goal, yaw, 1.0)
+        if cube[2] - spot[2] <= 0.002:
+            self.released = True
+            return self._servo(sim, grip, grip_yaw, grip, yaw, -1.0)
+        goal = np.array([grip[0] + spot[0] - cube[0], grip[1] + spot[1] - cube[1], spot[2] + offset - 0.002])
+        return self._servo(sim, grip, grip_yaw, goal, yaw, 1.0)
+
+
+HALF_TABLE_Z = 0.02  # a cube centre below this lies on the table
+
+
+def _wrap_quarter(angle: float) -> float:
+    return float((angle + np.pi / 4) % (np.pi / 2) - np.pi / 4)
