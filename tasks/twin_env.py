@@ -210,6 +210,14 @@ class TwinArmEnv(gym.Env):
     def task_obs(self) -> np.ndarray:
         return np.zeros(0)
 
+    def next_item(self) -> int:
+        """The cube the scripted expert handles now (privileged)."""
+        return self.target_index
+
+    def next_spot(self) -> tuple[np.ndarray, float | None]:
+        """Where the expert puts the cube it carries: the centre (m) and yaw (None: any)."""
+        raise NotImplementedError
+
     def stage(self) -> int:
         raise NotImplementedError
 
@@ -299,6 +307,9 @@ class TwinHighShelfEnv(TwinArmEnv):
     def task_obs(self) -> np.ndarray:
         return np.array([*self.spot, np.sin(self.spot_yaw), np.cos(self.spot_yaw)])
 
+    def next_spot(self) -> tuple[np.ndarray, float | None]:
+        return self.spot, self.spot_yaw
+
     def placed(self) -> bool:
         pos = self.item_pos(0)
         yaw_error = abs((self.item_yaw(0) - self.spot_yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4)
@@ -315,3 +326,55 @@ class TwinHighShelfEnv(TwinArmEnv):
 
     def success(self, stage: int) -> bool:
         return stage == 3
+
+
+STACK_TOLERANCE_M = 0.012
+
+
+class TwinStackingEnv(TwinArmEnv):
+    """Stacking: three cubes on shuffled marks (jittered as Target Grasp's); stack green on blue,
+    then red on green. A cube is stacked when it rests on the one below (centres within 12 mm in
+    xy, 2 half-sizes apart in height, not grasped). `task` observes the three flags "blue is the
+    base, green stacked, red stacked" as 0/1. Stages: reach, grasp (green), stack_one (green
+    stacked), grasp_second (green stacked, red grasped), stacked (both stacked, no finger pad
+    touching red) = success."""
+
+    stage_names = ("reach", "grasp", "stack_one", "grasp_second", "stacked")
+    items = (("blue", (0.1, 0.2, 0.85, 1.0)), ("green", (0.1, 0.75, 0.1, 1.0)), ("red", (0.85, 0.1, 0.1, 1.0)))
+    task_obs_size = 3
+
+    def _place_items(self, rng: np.random.Generator) -> None:
+        for item, mark in enumerate(rng.permutation(len(self.items))):
+            self.place_item(item, MARKS[mark] + rng.uniform(-JITTER_M, JITTER_M, size=2), rng.uniform(-JITTER_YAW, JITTER_YAW))
+
+    def on(self, upper: int, lower: int) -> bool:
+        a, b = self.item_pos(upper), self.item_pos(lower)
+        return float(np.linalg.norm(a[:2] - b[:2])) <= STACK_TOLERANCE_M and abs(a[2] - b[2] - 2 * HALF) <= 0.004 and not self.grasped(upper)
+
+    def stacked_count(self) -> int:
+        if not self.on(1, 0):
+            return 0
+        return 2 if self.on(2, 1) else 1
+
+    def task_obs(self) -> np.ndarray:
+        count = self.stacked_count()
+        return np.array([1.0, float(count >= 1), float(count >= 2)])
+
+    def next_item(self) -> int:
+        return 1 if self.stacked_count() == 0 else 2
+
+    def next_spot(self) -> tuple[np.ndarray, float | None]:
+        below = self.next_item() - 1
+        return self.item_pos(below) + np.array([0.0, 0.0, 2 * HALF]), None  # any yaw stacks
+
+    def stage(self) -> int:
+        count = self.stacked_count()
+        if count == 2:
+            touched = any(self.item_geoms[2] in (int(c.geom1), int(c.geom2)) and {int(c.geom1), int(c.geom2)} & set(self.pads) for c in self.data.contact[: self.data.ncon])
+            return 3 if touched else 4
+        if count == 1:
+            return 3 if self.grasped(2) else 2
+        return 1 if self.grasped(1) else 0
+
+    def success(self, stage: int) -> bool:
+        return stage == 4

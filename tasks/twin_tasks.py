@@ -1,6 +1,6 @@
 """Simulated twins of the real-robot suite (paper Table II) on a MuJoCo myCobot 280 model
-(tasks/twin_model.py; tasks/REAL.md, "Simulated twins"): `target_grasp` and `high_shelf`; the
-Stacking twin is not built yet.
+(tasks/twin_model.py; tasks/REAL.md, "Simulated twins"): `target_grasp`, `high_shelf` and
+`stacking`.
 
 Importing this module does not import MuJoCo; `make_env` does.
 """
@@ -70,3 +70,14 @@ class HighShelfTwinTask(TwinTask):
     default_horizon = 100  # 10 s at 10 Hz; the clean expert succeeds after ~37 steps
     env_class = "TwinHighShelfEnv"
     expert_class = "TwinHighShelfExpert"
+
+
+@register_task("stacking")
+class StackingTwinTask(TwinTask):
+    """Sim twin: stack the green cube on the blue one, then the red one on the green (myCobot 280 model)."""
+
+    paper_name = "Stacking"
+    stage_names = ("reach", "grasp", "stack_one", "grasp_second", "stacked")
+    default_horizon = 200
+    env_class = "TwinStackingEnv"
+    expert_class = "TwinStackingExpert"

@@ -87,3 +87,22 @@ def test_high_shelf_expert_places_the_cube_on_the_observed_spot():
     assert {1, 2} <= set(stages[:first]) and infos[-1]["success"] and stages[-1] == 3
     assert np.linalg.norm(env.item_pos(0)[:2] - env.spot[:2]) <= 0.015 and not env.grasped(0)
     env.close()
+
+
+def test_stacking_expert_stacks_green_then_red_on_blue():
+    task = get_task("stacking")
+    env = task.make_env(100)
+    expert = task.make_expert()
+    obs, _ = env.reset(seed=1)
+    expert.reset(env, np.random.default_rng(1))
+    stages = []
+    for _ in range(100):
+        obs, _, _, _, info = env.step(expert.act(obs, env))
+        stages.append(info["stage"])
+        if info["success"]:
+            break
+    assert info["success"] and stages[-1] == 4 and [s for s in dict.fromkeys(stages)] == [0, 1, 2, 3, 4]
+    assert env.stacked_count() == 2 and obs[-3:].tolist() == [1.0, 1.0, 1.0]
+    blue, green, red = (env.item_pos(i) for i in range(3))
+    assert abs(green[2] - blue[2] - 0.025) < 0.004 and abs(red[2] - green[2] - 0.025) < 0.004
+    env.close()

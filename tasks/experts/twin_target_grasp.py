@@ -1,5 +1,7 @@
 """Scripted experts of the simulated twins (privileged state, closed-loop): Target Grasp, and
-High-Shelf (`TwinHighShelfExpert`, the same pick, then a carry onto the shelf spot).
+High-Shelf (`TwinHighShelfExpert`, the same pick, then a carry onto the shelf spot) and Stacking
+(`TwinStackingExpert`: the High-Shelf expert with the next block and the top of the stack as spot).
+Each asks the env for `next_item()` (the cube to handle) and, when carrying, `next_spot()`.
 
 Target Grasp:
 
@@ -40,7 +42,7 @@ class TwinTargetGraspExpert:
 
     def act(self, obs: np.ndarray, env: gym.Env) -> np.ndarray:
         sim = env.unwrapped
-        target = sim.target_index
+        target = sim.next_item()
         grip, grip_yaw = sim.grip_pos(), sim.grip_yaw()
         cube = sim.item_pos(target)
         if sim.grasped(target) and self.closing >= CLOSE_STEPS:
@@ -58,12 +60,17 @@ class TwinTargetGraspExpert:
 
     def pick(self, sim, grip: np.ndarray, grip_yaw: float, cube: np.ndarray) -> np.ndarray:
         """Not holding it: align over the cube, descend, close (re-try when the fingers miss)."""
-        target = sim.target_index
+        target = sim.next_item()
         face_yaw = sim.item_yaw(target)
         yaw = face_yaw + np.pi / 2 * round(_wrap(grip_yaw - face_yaw) / (np.pi / 2))
         xy_error = float(np.linalg.norm(cube[:2] - grip[:2]))
         aligned = xy_error <= ALIGN_M and abs(_wrap(yaw - grip_yaw)) <= ALIGN_RAD
         grasp_z = cube[2] + GRASP_DZ
+        if xy_error > 0.02 and grip[2] < cube[2] + HOVER_M - 0.01:
+            # far from the cube and low (after a release, a slip, a knock): rise straight up first,
+            # open, so the fingers do not sweep through the other cubes
+            self.closing = 0
+            return self._servo(sim, grip, grip_yaw, np.array([grip[0], grip[1], cube[2] + HOVER_M]), grip_yaw, -1.0)
         if self.closing > 0:
             self.closing += 1
             if self.closing > CLOSE_STEPS and not sim.grasped(target):
@@ -96,13 +103,15 @@ class TwinTargetGraspExpert:
 class TwinHighShelfExpert(TwinTargetGraspExpert):
     """Pick the cube as above; carry it up over the shelf spot (lift first, then across), turn it
     to the spot's yaw (modulo 90 deg, the nearest), lower it onto the spot, open once it sits on
-    the shelf, and rise away. A cube that falls off is picked again from wherever it lies."""
+    the shelf, wait for the fingers to open and rise away; after the last cube it holds there
+    unless that cube fell to the table, which is then picked again from wherever it lies."""
 
     CARRY_M = 0.025
 
     def __init__(self) -> None:
         super().__init__()
         self.released = False
+        self.released_item = -1
 
     def reset(self, env: gym.Env, rng: np.random.Generator) -> None:
         super().reset(env, rng)
@@ -110,17 +119,22 @@ class TwinHighShelfExpert(TwinTargetGraspExpert):
 
     def act(self, obs: np.ndarray, env: gym.Env) -> np.ndarray:
         sim = env.unwrapped
-        grip, grip_yaw, cube = sim.grip_pos(), sim.grip_yaw(), sim.item_pos(0)
-        on_table = cube[2] < HALF_TABLE_Z
-        if self.released and not on_table:
-            goal = np.array([grip[0], grip[1], sim.spot[2] + self.CARRY_M + 0.03])
+        item = sim.next_item()
+        grip, grip_yaw = sim.grip_pos(), sim.grip_yaw()
+        released_on_table = sim.item_pos(self.released_item)[2] < HALF_TABLE_Z if self.released else True
+        last = self.released_item == len(sim.items) - 1  # the last cube placed: the task is done, never re-pick
+        if self.released and not released_on_table and (item == self.released_item or last):
+            # wait for the fingers to open (a cube rises with half-open fingers), then rise
+            rise = sim.finger_opening() >= OPEN_BEFORE_RISE_M
+            goal = np.array([grip[0], grip[1], sim.next_spot()[0][2] + self.CARRY_M + 0.03]) if rise else grip
             return self._servo(sim, grip, grip_yaw, goal, grip_yaw, -1.0)
         self.released = False
         return super().act(obs, env)
 
     def carry(self, sim, grip: np.ndarray, grip_yaw: float, cube: np.ndarray) -> np.ndarray:
-        spot = sim.spot
-        yaw = grip_yaw + _wrap_quarter(sim.spot_yaw - sim.item_yaw(0))
+        item = sim.next_item()
+        spot, spot_yaw = sim.next_spot()
+        yaw = grip_yaw if spot_yaw is None else grip_yaw + _wrap_quarter(spot_yaw - sim.item_yaw(item))
         offset = grip[2] - cube[2]  # the grip site's height over the cube's centre, as grasped
         carry_z = spot[2] + offset + self.CARRY_M
         xy_error = float(np.linalg.norm(spot[:2] - cube[:2]))
@@ -130,15 +144,21 @@ class TwinHighShelfExpert(TwinTargetGraspExpert):
                 return self._servo(sim, grip, grip_yaw, np.array([grip[0], grip[1], carry_z]), yaw, 1.0)
             goal = np.array([grip[0] + spot[0] - cube[0], grip[1] + spot[1] - cube[1], carry_z])
             return self._servo(sim, grip, grip_yaw, goal, yaw, 1.0)
-        if cube[2] - spot[2] <= 0.002:
-            self.released = True
+        if cube[2] - spot[2] <= RELEASE_ABOVE_M:
+            self.released, self.released_item = True, item
             return self._servo(sim, grip, grip_yaw, grip, yaw, -1.0)
-        goal = np.array([grip[0] + spot[0] - cube[0], grip[1] + spot[1] - cube[1], spot[2] + offset - 0.002])
+        goal = np.array([grip[0] + spot[0] - cube[0], grip[1] + spot[1] - cube[1], spot[2] + offset + 0.0005])  # no pressing down: a pressed stack springs back
         return self._servo(sim, grip, grip_yaw, goal, yaw, 1.0)
 
 
 HALF_TABLE_Z = 0.02  # a cube centre below this lies on the table
+OPEN_BEFORE_RISE_M = 0.030  # finger opening (of 0.034) before rising from a released cube
+RELEASE_ABOVE_M = 0.0025  # open once the carried cube is this close above its spot
 
 
 def _wrap_quarter(angle: float) -> float:
     return float((angle + np.pi / 4) % (np.pi / 2) - np.pi / 4)
+
+
+class TwinStackingExpert(TwinHighShelfExpert):
+    """Stacking: the High-Shelf expert with the env's next block and its spot on the stack."""
