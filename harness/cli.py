@@ -170,6 +170,7 @@ def run_command(
 
         rows = [[escape(spec.run_id), state] for spec, state in job_states(specs, results)]
         console.print(name_table(f"{len(specs)} job(s) in {results}", "run id", ("state",), rows, console.width))
+        _dry_run_tasks(specs)
         return
     check_writable(results, "--results")
     if launcher == "local":
@@ -220,6 +221,17 @@ def device_line(specs: list, results: Path, launcher: str, workers: int | None, 
     why = "" if device == resolved else (" (--device auto: no CUDA device here)" if resolved == "cpu" else f" (--device auto: {torch.cuda.get_device_name()})")
     mode = "deterministic" if resolve_deterministic(resolved, options.deterministic) else "not deterministic (--deterministic makes it so)"  # type: ignore[attr-defined]
     return f"device: {resolved}{why}, {mode}, {n_threads} torch thread(s) per job, {sim}"
+
+
+def _dry_run_tasks(specs: list) -> None:
+    """Tasks that can check their hardware without moving it (the real-robot tasks: connect, read
+    and print the state) do so under `harness run --dry-run`."""
+    from harness.registry import get_task
+
+    for name in dict.fromkeys(spec.task for spec in specs):
+        check = getattr(get_task(name), "dry_run", None)
+        if check is not None:
+            check(lambda line: console.print(line, soft_wrap=True, highlight=False))
 
 
 @app.command("export")

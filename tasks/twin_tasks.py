@@ -1,0 +1,83 @@
+"""Simulated twins of the real-robot suite (paper Table II) on a MuJoCo myCobot 280 model
+(tasks/twin_model.py; tasks/REAL.md, "Simulated twins"): `target_grasp`, `high_shelf` and
+`stacking`.
+
+Importing this module does not import MuJoCo; `make_env` does.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+from harness.errors import UserError
+from harness.registry import register_task
+from harness.task_api import ExpertPolicy, Task
+
+
+class TwinTask(Task):
+    """A sim twin: its env class and expert class in tasks.twin_env / tasks.experts.twin_target_grasp."""
+
+    suite = "sim_twin"
+    env_class = ""
+    expert_class = ""
+
+    def check_available(self) -> None:
+        try:
+            import mujoco
+        except ImportError:
+            raise UserError(f"task {self.name!r} needs MuJoCo: pip install 'mujoco>=3.3,<3.4'") from None
+        if not mujoco.__version__.startswith("3."):
+            raise UserError(f"task {self.name!r} needs MuJoCo 3.x, found {mujoco.__version__}")
+
+    def make_env(self, horizon: int, **options: Any) -> gym.Env:
+        if options:
+            raise UserError(f"task {self.name!r}: unknown option(s) {sorted(options)} (it takes none)")
+        self.check_available()
+        from tasks import twin_env
+
+        return getattr(twin_env, self.env_class)(horizon)
+
+    def make_expert(self) -> ExpertPolicy:
+        from tasks.experts import twin_target_grasp
+
+        return getattr(twin_target_grasp, self.expert_class)()
+
+    def env_args(self, horizon: int) -> dict[str, Any]:
+        import mujoco
+
+        return super().env_args(horizon) | {"simulator": f"mujoco {mujoco.__version__}", "robot": "myCobot 280 twin (tasks/twin_model.py)", "control_hz": 10}
+
+
+@register_task("target_grasp")
+class TargetGraspTwinTask(TwinTask):
+    """Sim twin: grasp the target cube among two distractors, lift, turn and hold it (myCobot 280 model)."""
+
+    paper_name = "Target Grasp"
+    stage_names = ("reach", "grasp", "rotate")
+    default_horizon = 80  # 8 s at 10 Hz; the clean expert succeeds after ~30 steps
+    env_class = "TwinTargetGraspEnv"
+    expert_class = "TwinTargetGraspExpert"
+
+
+@register_task("high_shelf")
+class HighShelfTwinTask(TwinTask):
+    """Sim twin: place the cube on the 4.5 cm shelf at the observed spot within 15 mm and 10 deg (myCobot 280 model)."""
+
+    paper_name = "High-Shelf"
+    stage_names = ("reach", "grasp", "transport", "place")
+    default_horizon = 100  # 10 s at 10 Hz; the clean expert succeeds after ~37 steps
+    env_class = "TwinHighShelfEnv"
+    expert_class = "TwinHighShelfExpert"
+
+
+@register_task("stacking")
+class StackingTwinTask(TwinTask):
+    """Sim twin: stack the green cube on the blue one, then the red one on the green (myCobot 280 model)."""
+
+    paper_name = "Stacking"
+    stage_names = ("reach", "grasp", "stack_one", "grasp_second", "stacked")
+    default_horizon = 200
+    env_class = "TwinStackingEnv"
+    expert_class = "TwinStackingExpert"
