@@ -5,11 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from harness.budget import get_budget
-from harness.errors import UserErrors
+from harness.errors import UserError, UserErrors
 from harness.method_config import parse_overrides, resolve_config
-from harness.registry import get_method, task_name_for_obs_mode
+from harness.registry import get_method, get_task, task_name_for_obs_mode, task_names
 from harness.spec import RunSpec, parse_seeds
 from harness.store import RunStore
+from harness.task_api import offers_view
 
 
 def split_list(text: str) -> list[str]:
@@ -43,6 +44,16 @@ def expand_jobs(methods: str, tasks: str, seeds: str, budget: str, overrides: li
 
 def check_job_config(method: str, task: str, budget: str, overrides: tuple) -> None:
     get_method(method).check_config(resolve_config(method, task, budget, overrides))
+    check_task_views(method, task)
+
+
+def check_task_views(method: str, task: str) -> None:
+    """A method that needs an optional task view (`Method.required_task_views`, e.g. MAPLE's
+    primitive_view) on a task that offers none -> UserError naming the tasks that do."""
+    for view in get_method(method).required_task_views:
+        if not offers_view(get_task(task), view):
+            offering = [name for name in task_names() if offers_view(get_task(name), view)]
+            raise UserError(f"method {method!r} needs a task with a {view}; task {task!r} has none (valid: {', '.join(offering)})")
 
 
 def job_states(specs: list[RunSpec], results: Path | str) -> list[tuple[RunSpec, str]]:

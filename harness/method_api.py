@@ -32,6 +32,7 @@ from harness.budget import Budget
 from harness.csv_log import CsvLog
 from harness.dataset import OfflineDataset
 from harness.evaluation import Policy, evaluate
+from harness.primitive_view import PrimitiveView
 from harness.rng_state import capture_rng_state, restore_rng_state
 from harness.spec import RunSpec
 from harness.store import RunFolder
@@ -90,6 +91,7 @@ class TrainContext:
         device: str = "cpu",
         on_progress: Callable[[TrainContext], None] | None = None,
         goal_view: Callable[[gym.Env], gym.Env] | None = None,
+        primitive_view: Callable[[gym.Env], PrimitiveView] | None = None,
         checkpoint_every_s: float = 60.0,
     ) -> None:
         self.spec = spec
@@ -104,6 +106,7 @@ class TrainContext:
         self._eval_env: gym.Env | None = None
         self._on_progress = on_progress
         self._goal_view = goal_view
+        self._primitive_view = primitive_view
         self.checkpoint_every_s = checkpoint_every_s
         # harness state, saved in every checkpoint
         self.env_steps = 0
@@ -132,6 +135,12 @@ class TrainContext:
         if self._goal_view is None:
             raise NotImplementedError(f"task {self.task_info.name!r} offers no goal-conditioned view")
         return self._goal_view(env)
+
+    def primitive_view(self, env: gym.Env) -> PrimitiveView:
+        """The task's primitive view of `env` (primitive-based methods, harness/primitive_view.py)."""
+        if self._primitive_view is None:
+            raise NotImplementedError(f"task {self.task_info.name!r} offers no primitive view")
+        return self._primitive_view(env)
 
     def eval_due(self) -> bool:
         points = self.budget.eval_points()
@@ -241,6 +250,10 @@ class TrainContext:
 
 class Method:
     """Base class of registered methods: subclasses implement train(ctx)."""
+
+    # optional task views the method cannot run without (harness.task_api.offers_view), checked
+    # before any file is written
+    required_task_views: tuple[str, ...] = ()
 
     @classmethod
     def check_config(cls, config: dict[str, Any]) -> None:

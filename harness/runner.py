@@ -23,6 +23,7 @@ from harness.budget import Budget, get_budget
 from harness.dataset import OfflineDataset
 from harness.errors import UserError
 from harness.git_info import harness_commit
+from harness.jobs import check_task_views
 from harness.method_api import TaskInfo, TrainContext
 from harness.method_config import resolve_config
 from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs, load_user_logs
@@ -144,6 +145,7 @@ def run_one(
                 device=device,
                 on_progress=on_progress,
                 goal_view=task.goal_view,
+                primitive_view=task.primitive_view,
                 checkpoint_every_s=checkpoint_every_s,
             )
             ctx.log(f"{'resuming' if resuming else 'starting'} {spec.run_id} on {device}")
@@ -161,6 +163,7 @@ def _resolve_run(spec: RunSpec, device: str) -> tuple[type, Task, Budget, dict[s
     budget = get_budget(spec.budget)
     config = resolve_config(spec.method, spec.task, spec.budget, spec.overrides)
     method_cls.check_config(config)
+    check_task_views(spec.method, spec.task)
     return method_cls, task, budget, config, resolve_device(device)
 
 

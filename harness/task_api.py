@@ -23,6 +23,8 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
+from harness.primitive_view import PrimitiveView
+
 
 class ExpertPolicy(Protocol):
     """A scripted, closed-loop expert. It may read privileged state through `env.unwrapped`.
@@ -78,3 +80,13 @@ class Task(abc.ABC):
         """A goal-conditioned view (dict obs observation/achieved_goal/desired_goal, with a
         vectorised `compute_reward`) for HER-style methods. Not every task offers one."""
         raise NotImplementedError(f"task {self.name!r} offers no goal-conditioned view")
+
+    def primitive_view(self, env: gym.Env) -> PrimitiveView:
+        """End-effector layout, workspace and affordance keypoints of `env` for primitive-based
+        methods (MAPLE; harness/primitive_view.py). Not every task offers one."""
+        raise NotImplementedError(f"task {self.name!r} offers no primitive view")
+
+
+def offers_view(task: Task, view: str) -> bool:
+    """Whether `task` implements the optional view `view` ("goal_view", "primitive_view")."""
+    return getattr(type(task), view) is not getattr(Task, view)

@@ -1,3 +1,3 @@
 """Methods: each module registers itself with harness.registry.register_method."""
 
-from methods import bc, dt, her, selection  # noqa: F401
+from methods import bc, dt, her, maple, selection  # noqa: F401

@@ -13,6 +13,7 @@ from typing import Any
 import gymnasium as gym
 
 from harness.errors import UserError
+from harness.primitive_view import PrimitiveView
 from harness.registry import register_task
 from harness.task_api import ExpertPolicy, Task
 from tasks import stages
@@ -49,6 +50,11 @@ class RobosuiteTask(Task):
         from tasks.robosuite_goals import make_goal_view
 
         return make_goal_view(self.name, env)
+
+    def primitive_view(self, env: gym.Env) -> PrimitiveView:
+        from tasks.robosuite_primitives import make_primitive_view
+
+        return make_primitive_view(self.name, env)
 
     def env_args(self, horizon: int) -> dict[str, Any]:
         """robomimic's env_args layout (env_name, type, env_kwargs) plus the harness's fields."""

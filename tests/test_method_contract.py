@@ -21,11 +21,13 @@ METHODS = method_names()
 
 @pytest.fixture(autouse=True)
 def _toy_task_with_goal_view(monkeypatch):
-    """One torch thread, and the toy task's goal view for goal-conditioned methods (HER)."""
-    from tests.toy_task import ToyReachTask, toy_goal_view
+    """One torch thread, and the toy task's goal view for goal-conditioned methods (HER) and
+    primitive view for primitive-based methods (MAPLE)."""
+    from tests.toy_task import ToyReachTask, toy_goal_view, toy_primitive_view
 
     monkeypatch.setenv("HARNESS_TORCH_THREADS", "1")
     monkeypatch.setattr(ToyReachTask, "goal_view", toy_goal_view)
+    monkeypatch.setattr(ToyReachTask, "primitive_view", toy_primitive_view)
 
 
 def _run(method, results, data_dir, **kw):

@@ -138,6 +138,16 @@ def toy_goal_view(self, env):
     return GoalView(env, space)
 
 
+def toy_primitive_view(self, env):
+    """A primitive view for the toy task: the point is the "end effector" (obs 2:4, moved 0.1 a
+    unit by actions 0:2) in the box [-1, 1]^2; every positional primitive's keypoint is the goal."""
+    from harness.primitive_view import PrimitiveView
+
+    raw = env.unwrapped
+    box = np.ones(2)
+    return PrimitiveView(slice(2, 4), slice(0, 2), 0.1, -box, box, lambda: {n: raw.goal[None].copy() for n in ("reach", "grasp", "push")}, np.full(2, 0.05), 2)
+
+
 class PointReachFaultyEnv(PointReachEnv):
     """The toy env, except that a training episode (README: training reset seeds are
     1000000·(s+1) + j, below the offline logs' 10000000 + ...) fails at its first step: a job

@@ -1,0 +1,30 @@
+# MAPLE: hybrid SAC over the primitive library (atomic, reach, grasp, push, release) on the
+# task's primitive view; affordance reward lambda_aff = 15 (methods/README.md, "MAPLE").
+defaults:
+  hidden: [256, 256]           # actor (task and parameter heads) and critic hidden layers
+  learning_rate: 0.0003
+  batch_size: 256
+  gamma: 0.99                  # per primitive (one high-level step)
+  tau: 0.005
+  init_alpha: 1.0              # both temperatures start here
+  task_entropy_scale: 0.5      # target entropy of the primitive choice: 0.5 * log K
+  affordance_penalty: 15.0     # lambda_aff (MAPLE's value), in units of the task's shaped per-step reward
+  reward_scale: 1.0            # multiplies the task's shaped reward (robosuite: in [0, 1] per step)
+  updates_per_env_step: 1.0    # gradient steps per low-level env step a primitive spent (sac: 1)
+  random_primitives: 50        # warm-up: uniform primitives and parameters, no updates before it ends
+  offline_logs: atomic         # atomic: the shared logs enter the replay as atomic primitives; none
+  offline_log_every: 100       # offline gradient steps per train.csv row / checkpoint chance
+budgets:
+  smoke:
+    hidden: [32, 32]
+    batch_size: 32
+    random_primitives: 2
+    offline_log_every: 10
+  quick:                       # 2 shared CPU cores
+    random_primitives: 20
+  medium:
+    random_primitives: 50
+  paper:                       # MAPLE's sizes as we recall its rlkit setup (not re-checked against its code)
+    hidden: [256, 256]
+    batch_size: 1024
+    random_primitives: 1000
