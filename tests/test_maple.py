@@ -233,3 +233,39 @@ def test_maple_on_a_task_without_a_primitive_view_is_refused_in_preflight(tmp_pa
 
 def test_primitive_names_are_mapples_library():
     assert PRIMITIVES == ("atomic", "reach", "grasp", "push", "release")
+
+
+def test_a_record_of_method_maple_fills_the_report_maple_row_with_the_step_note(tmp_path):
+    from harness.report.build import ReportOptions, build_report
+    from tests.test_report_helpers import write_run
+    from tests.test_report_tables import _md_rows
+
+    finals = {"block_stack": 0.4, "nut_assembly": 0.1, "door_open": 0.6, "pick_place": 0.2}
+    for task, final in finals.items():
+        write_run(tmp_path / "results", "maple", task, 0, (0.0, final / 2, final))
+    report = build_report(ReportOptions(results=tmp_path / "results", out=tmp_path / "out", reps=20))
+    row = _md_rows(report, "table1_robosuite")["MAPLE"]
+    assert {column: cell.split()[0] for column, cell in row.items()} == {"BlockStack": "40.0", "NutAsm": "10.0", "DoorOpen": "60.0", "PickPlace": "20.0"}
+    assert "MAPLE: env steps are low-level simulator steps" in report.files["tables/table1_robosuite.md"].decode()
+
+
+def test_harness_run_maple_on_lift_smoke_end_to_end_with_the_primitive_histograms(tmp_path, monkeypatch):
+    import sys
+
+    from harness.cli import main
+
+    results = tmp_path / "results"
+    argv = ["harness", "run", "--method", "maple", "--task", "lift", "--budget", "smoke", "--results", str(results), "--data-dir", str(tmp_path / "data")]
+    monkeypatch.setattr(sys, "argv", argv)
+    monkeypatch.setenv("HARNESS_TORCH_THREADS", "1")
+    main()
+    folder = results / "smoke" / "lift" / "maple" / "default" / "seed0"
+    assert list(pd.read_csv(folder / "eval.csv")["env_steps"]) == [0, 40, 80]
+    selection = pd.read_csv(folder / "selection.csv")
+    assert list(selection["env_steps"]) == [0, 40, 80]
+    for prefix in ("eval", "train"):
+        columns = [f"{prefix}_{name}" for name in PRIMITIVES]
+        sums = selection[columns].sum(axis=1)
+        assert np.allclose(sums[selection["phase"] == "online"], 1.0, atol=1e-3), prefix
+    train = pd.read_csv(folder / "train.csv").query("phase == 'online'")
+    assert int(train["primitive_steps"].sum()) == 80

@@ -22,6 +22,12 @@ def paper_cells_of(values: list[PaperValue] | None, table: str, metric: str, col
     return {(v.method, column_of(v)): (v.mean, v.ci) for v in lookup(values, table, metric).values()}
 
 
+MAPLE_STEPS_NOTE = Note(
+    "MAPLE: env steps are low-level simulator steps, the unit of every other method: a primitive of n steps spends n of the online budget, and the budget cuts a primitive that would run past it (methods/README.md, MAPLE).",
+    "MAPLE: env steps are low-level simulator steps, the unit of every other method: a primitive of n steps spends n of the online budget, and the budget cuts a primitive that would run past it (methods/README.md, MAPLE).",
+)
+
+
 def suite_table(
     report: Report, suite: SuiteTable, columns: list[TaskColumn], methods: list[str], stats: TaskStats, opts: ReportOptions, paper: list[PaperValue] | None, section: str, sentence: str
 ) -> dict[tuple[str, str], Estimate | None]:
@@ -38,6 +44,8 @@ def suite_table(
             r"Success: each seed's final evaluation success\_once rate (summary.json final\_success\_once); seeds are the runs.",
         )
     ]
+    if "maple" in methods and any(cells.get(("maple", c.task)) is not None for c in columns):
+        notes.append(MAPLE_STEPS_NOTE)
     if paper is not None and not paper_cells:
         notes.append(Note("The paper prints no numbers for this table (a figure only); nothing to compare.", "The paper prints no numbers for this table (a figure only); nothing to compare."))
         paper_cells = None
