@@ -20,9 +20,13 @@ budgets:
     batch_size: 32
     random_primitives: 2
     offline_log_every: 10
-  quick:                       # 2 shared CPU cores
+  quick:                       # sac's quick sizes: on the shared 2-core machine a 256x2 / 256 update took ~1 s
+    hidden: [128, 128]
+    batch_size: 128
     random_primitives: 20
   medium:
+    hidden: [128, 128]
+    batch_size: 128
     random_primitives: 50
   paper:                       # MAPLE's sizes as we recall its rlkit setup (not re-checked against its code)
     hidden: [256, 256]
