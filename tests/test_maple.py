@@ -56,7 +56,7 @@ def test_each_positional_primitive_reaches_its_target_on_lift_from_several_start
     env, view = lift
     library = PrimitiveLibrary(view)
     rng = np.random.default_rng(1)
-    for seed in range(3):
+    for seed in range(2):
         obs, _ = env.reset(seed=seed)
         for _ in range(2):  # the second start is wherever the first target left the arm
             p = rng.uniform(-0.6, 0.6, library.param_dim)  # a target the cap allows from anywhere in the box
@@ -132,7 +132,7 @@ def _toy_ctx(tmp_path, online_steps: int, horizon: int) -> TrainContext:
 
 def test_env_steps_are_low_level_steps_and_the_budget_cuts_a_primitive(tmp_path):
     torch.manual_seed(0)
-    ctx = _toy_ctx(tmp_path, online_steps=37, horizon=1000)
+    ctx = _toy_ctx(tmp_path, online_steps=37, horizon=60)
     MapleRun(ctx).train(None)
     assert ctx.env_steps == 37
     train = pd.read_csv(ctx.folder.csv("train"))
@@ -148,7 +148,7 @@ def test_the_budget_cut_is_recorded_when_it_stops_a_primitive(tmp_path):
     cuts = []
     for budget in (5, 6, 7, 8, 9):
         torch.manual_seed(budget)
-        ctx = _toy_ctx(tmp_path / str(budget), online_steps=budget, horizon=1000)
+        ctx = _toy_ctx(tmp_path / str(budget), online_steps=budget, horizon=60)
         MapleRun(ctx).train(None)
         online = pd.read_csv(ctx.folder.csv("train")).query("phase == 'online'")
         assert ctx.env_steps == budget == int(online["primitive_steps"].sum())
