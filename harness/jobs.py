@@ -50,7 +50,7 @@ def check_job_config(method: str, task: str, budget: str, overrides: tuple) -> N
 def check_task_views(method: str, task: str) -> None:
     """A method that needs an optional task view (`Method.required_task_views`, e.g. MAPLE's
     primitive_view) on a task that offers none -> UserError naming the tasks that do."""
-    for view in get_method(method).required_task_views:
+    for view in getattr(get_method(method), "required_task_views", ()):
         if not offers_view(get_task(task), view):
             offering = [name for name in task_names() if offers_view(get_task(name), view)]
             raise UserError(f"method {method!r} needs a task with a {view}; task {task!r} has none (valid: {', '.join(offering)})")
