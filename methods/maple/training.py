@@ -131,7 +131,7 @@ class MapleRun:
         self.policy.counts[:] = 0
         row = self.ctx.evaluate_if_due(self.policy)
         if row is not None:
-            self.ctx.log_selection(phase=row["phase"], primitives_eval=int(self.policy.counts.sum()), **histogram(self.policy.counts, "eval"), **histogram(self.train_counts, "train"))
+            self.ctx.log_selection(env_steps=row["env_steps"], phase=row["phase"], primitives_eval=int(self.policy.counts.sum()), **histogram(self.policy.counts, "eval"), **histogram(self.train_counts, "train"))
             self.train_counts[:] = 0
 
     def choose(self, obs: np.ndarray) -> tuple[int, np.ndarray]:
