@@ -28,6 +28,16 @@ from tests.toy_task import ToyReachTask, toy_primitive_view
 ROBOSUITE = ("lift", "block_stack", "nut_assembly", "door_open", "pick_place")
 
 
+@pytest.fixture(autouse=True)
+def _one_torch_thread(monkeypatch):
+    """Tiny networks: one thread, as every run uses (HARNESS_TORCH_THREADS), and no thread contention."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    monkeypatch.setenv("HARNESS_TORCH_THREADS", "1")
+    yield
+    torch.set_num_threads(threads)
+
+
 @pytest.fixture(scope="module")
 def lift():
     task = get_task("lift")
@@ -176,7 +186,7 @@ def test_hybrid_sac_learns_a_toy_discrete_continuous_problem():
     probs, log_pk, x, _ = agent.actor.sample(torch.zeros(1, 3))
     k, params = agent.actor.act(torch.zeros(3), deterministic=True)
     assert k == 0 and params[0] == pytest.approx(0.5, abs=0.1)
-    assert float(probs[0, 0]) > 0.6
+    assert float(probs[0, 0].detach()) > 0.6
     # the discrete temperature drives the choice's entropy towards 0.5 log 2, not to 0
     assert losses["task_entropy"] > 0.05
     assert math.isfinite(losses["critic_loss"]) and math.isfinite(losses["actor_loss"])
