@@ -1,4 +1,5 @@
 import os
+import signal
 
 import pytest
 
@@ -33,3 +34,13 @@ def one_torch_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(threads)
+
+
+@pytest.fixture(autouse=True)
+def _restore_stop_signal_handlers():
+    """A test that runs a job in this process installs the job's SIGINT/SIGTERM handlers
+    (harness/launch/job_file.py); put the previous ones back, so a later test's Ctrl-C is Python's."""
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for s, handler in saved.items():
+        signal.signal(s, handler)

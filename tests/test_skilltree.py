@@ -181,8 +181,8 @@ def test_skilltree_records_fill_the_papers_skilltree_row_with_the_distilled_poli
     report = build_report(ReportOptions(results=results, out=tmp_path / "out", reps=200))
     text = report.files["tables/table1_robosuite.md"].decode()
     row = next(line for line in text.splitlines() if line.startswith("| SkillTree |"))
-    assert row.split("|")[3].strip().startswith("**50.0 ± ")  # NutAsm: the soft policy's mean, the best: bold
-    assert "SkillTree, distilled policy (summary.json variants; its row is the headline policy): NutAsm 30.0 ± 0.0 (n=3)." in text
+    assert row.split("|")[3].strip().startswith("**50.0 [")  # NutAsm: the soft policy's mean, the best: bold
+    assert "SkillTree, distilled policy (summary.json variants; its row is the headline policy): NutAsm 30.0 [30.0, 30.0] (n=3)." in text
     assert r"SkillTree, distilled policy" in report.files["tables/table1_robosuite.tex"].decode()
     csv_text = report.files["results.csv"].decode()
     assert "table1_robosuite,nut_assembly,skilltree,,success_pct_distilled,,30" in csv_text

@@ -187,5 +187,5 @@ def test_synther_records_fill_the_reports_synther_row(tmp_path):
     text = report.files["tables/table1_robosuite.md"].decode()
     row = next(line for line in text.splitlines() if line.startswith("| SynthER "))
     cells = [c.strip() for c in row.strip("|").split("|")]
-    assert cells[0] == "SynthER" and any(c.startswith("60.0 ± ") or c.startswith("**60.0 ± ") for c in cells[1:])
+    assert cells[0] == "SynthER" and any(c.startswith("60.0 [") or c.startswith("**60.0 [") for c in cells[1:])
     assert "60.5 ± 2.0" in cells  # the paper's SynthER PickPlace value beside it
