@@ -73,7 +73,7 @@ def list_command() -> None:
 @app.command("data")
 def data_command(
     task: Annotated[str, typer.Option(help="task name (see harness list)")],
-    obs_mode: Annotated[str | None, typer.Option(help="observation mode: state or rgbd (ManiSkill tasks; default: the task's)")] = None,
+    obs_mode: Annotated[str | None, typer.Option(help="observation mode: state, rgbd (ManiSkill tasks) or rgb (myCobot and its sim twins); default: the task's")] = None,
     episodes: Annotated[int | None, typer.Option(help="episodes (default: the budget's)")] = None,
     seed: Annotated[int | None, typer.Option(help="dataset seed (default: the budget's)")] = None,
     budget: Annotated[str, typer.Option(help="budget profile giving the mix and horizon")] = "quick",
@@ -106,7 +106,7 @@ def data_command(
 def run_command(
     method: Annotated[str, typer.Option(help="method name(s), comma-separated")] = "e2dt",
     task: Annotated[str, typer.Option(help="task name(s), comma-separated")] = "nut_assembly",
-    obs_mode: Annotated[str | None, typer.Option(help="observation mode of every task: state or rgbd (ManiSkill tasks; default: each task's)")] = None,
+    obs_mode: Annotated[str | None, typer.Option(help="observation mode of every task: state, rgbd (ManiSkill tasks) or rgb (myCobot and its sim twins); default: each task's")] = None,
     seed: Annotated[int | None, typer.Option(help="one seed")] = None,
     seeds: Annotated[str | None, typer.Option(help="seeds: 0-4, or 0,2,5")] = None,
     budget: Annotated[str, typer.Option(help="budget profile: smoke, quick, medium, paper")] = "quick",

@@ -15,8 +15,8 @@ from typing import Any
 import gymnasium as gym
 
 from harness.errors import UserError
-from harness.registry import register_task
 from harness.task_api import ExpertPolicy, Task
+from tasks.rgb_variant import register_with_rgb
 
 REAL_IMAGE_SHAPE = (3, 128, 128)  # the paper's 128 x 128 image observations
 
@@ -90,18 +90,7 @@ class MyCobotTask(Task):
         say(f"{self.name}: workspace box {box} mm; the end effector is {'inside' if inside else 'OUTSIDE'} it; home {list(config.home)}; nothing was moved")
 
 
-def _register_real(name: str) -> Callable[[type[MyCobotTask]], type[MyCobotTask]]:
-    def decorator(cls: type[MyCobotTask]) -> type[MyCobotTask]:
-        cls.obs_variants = {"state": name, "rgb": f"{name}_rgb"}
-        register_task(name)(cls)
-        rgb = type(f"{cls.__name__}RGB", (cls,), {"image_shape": REAL_IMAGE_SHAPE, "__doc__": f"{cls.__doc__} (wrist-camera RGB observations)"})
-        register_task(f"{name}_rgb")(rgb)
-        return cls
-
-    return decorator
-
-
-@_register_real("target_grasp_real")
+@register_with_rgb("target_grasp_real", REAL_IMAGE_SHAPE)
 class TargetGraspRealTask(MyCobotTask):
     """Grasp the target item among distractors, lift, rotate and hold it for a dwell time (myCobot 280)."""
 
@@ -112,7 +101,7 @@ class TargetGraspRealTask(MyCobotTask):
     default_horizon = 150  # 15 s at 10 Hz
 
 
-@_register_real("high_shelf_real")
+@register_with_rgb("high_shelf_real", REAL_IMAGE_SHAPE)
 class HighShelfRealTask(MyCobotTask):
     """Place an object onto an elevated shelf within a tight pose tolerance (myCobot 280)."""
 
@@ -123,7 +112,7 @@ class HighShelfRealTask(MyCobotTask):
     default_horizon = 200
 
 
-@_register_real("stacking_real")
+@register_with_rgb("stacking_real", REAL_IMAGE_SHAPE)
 class StackingRealTask(MyCobotTask):
     """Stack two or three blocks in order (myCobot 280)."""
 

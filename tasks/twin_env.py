@@ -12,7 +12,9 @@ Contract: harness/task_api.py. Target Grasp:
 - Observation (flat float32, alphabetical keys): `ee_pos` 3 (m), `ee_rot` 6 (sin, cos of the grip
   site's xyz Euler angles), `gripper` 1 (opening 0..1), `joint_angles` 6 (rad), `object` 3 x 5
   (each item's position, sin and cos of its yaw; privileged state, as the robosuite tasks'
-  object-state), `task` 3 (the target's one-hot).
+  object-state), `task` 3 (the target's one-hot). With an `image_shape` (the `_rgb` variants):
+  `object` is left out and `image` (3, H, W), the wrist camera's RGB in [0, 1] (tasks/twin_camera.py),
+  comes last: the keys and order of the real arm's rgb observation (tasks/mycobot_env.py).
 - Items: three 25 mm cubes (red, green, blue) on three marks shuffled per episode, jittered by
   up to 8 mm and turned by up to 30 deg; the seed also draws the target.
 - Stages: 0 reach; 1 grasp (both finger pads touch the target); 2 rotate (grasped, lifted 40 mm,
@@ -81,7 +83,7 @@ class TwinArmEnv(gym.Env):
     task_obs_size = 0
     scene_xml = ""
 
-    def __init__(self, horizon: int) -> None:
+    def __init__(self, horizon: int, image_shape: tuple[int, int, int] | None = None) -> None:
         if horizon < 1:
             raise ValueError(f"horizon must be >= 1, got {horizon}")
         self.horizon = int(horizon)
@@ -94,8 +96,16 @@ class TwinArmEnv(gym.Env):
         self.pads = (self.model.geom("pad_left").id, self.model.geom("pad_right").id)
         self.item_geoms = [self.model.geom(name).id for name, _ in self.items]
         self.limits = self.model.jnt_range[:6]
-        self.obs_keys: tuple[str, ...] = ("ee_pos", "ee_rot", "gripper", "joint_angles", "object", "task")
-        self.obs_key_sizes: tuple[int, ...] = (3, 6, 1, 6, 5 * len(self.items), self.task_obs_size)
+        self.image_shape = None if image_shape is None else tuple(int(x) for x in image_shape)
+        if self.image_shape is None:
+            self.obs_keys: tuple[str, ...] = ("ee_pos", "ee_rot", "gripper", "joint_angles", "object", "task")
+            self.obs_key_sizes: tuple[int, ...] = (3, 6, 1, 6, 5 * len(self.items), self.task_obs_size)
+            self.image_offset: int | None = None
+        else:
+            self.obs_keys = ("ee_pos", "ee_rot", "gripper", "joint_angles", "task", "image")
+            self.obs_key_sizes = (3, 6, 1, 6, self.task_obs_size, int(np.prod(self.image_shape)))
+            self.image_offset = sum(self.obs_key_sizes[:-1])
+        self._camera: Any = None  # made at the first observation (in the process that steps the env)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(sum(self.obs_key_sizes),), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
         self.home_joints = self._solve(HOME_POS, self._home_rotation(), np.radians(HOME_JOINTS_DEG), iterations=200)
@@ -230,20 +240,23 @@ class TwinArmEnv(gym.Env):
     def _obs(self) -> np.ndarray:
         mat = self.data.site_xmat[self.site].reshape(3, 3)
         euler = np.array([np.arctan2(mat[2, 1], mat[2, 2]), np.arcsin(-np.clip(mat[2, 0], -1, 1)), np.arctan2(mat[1, 0], mat[0, 0])])
-        objects = []
-        for item in range(len(self.items)):
-            yaw = self.item_yaw(item)
-            objects += [*self.item_pos(item), np.sin(yaw), np.cos(yaw)]
-        parts = [
-            self.grip_pos(),
-            np.sin(euler),
-            np.cos(euler),
-            [self.finger_opening() / (2 * FINGER_OPEN)],
-            self.data.qpos[:6],
-            objects,
-            self.task_obs(),
-        ]
-        return np.concatenate(parts).astype(np.float32)
+        parts = [self.grip_pos(), np.sin(euler), np.cos(euler), [self.finger_opening() / (2 * FINGER_OPEN)], self.data.qpos[:6]]
+        if self.image_shape is None:
+            objects = []
+            for item in range(len(self.items)):
+                yaw = self.item_yaw(item)
+                objects += [*self.item_pos(item), np.sin(yaw), np.cos(yaw)]
+            return np.concatenate([*parts, objects, self.task_obs()]).astype(np.float32)
+        if self._camera is None:
+            from tasks.twin_camera import WristCamera
+
+            self._camera = WristCamera(self.model, self.image_shape)
+        return np.concatenate([*parts, self.task_obs(), self._camera.frame(self.data).reshape(-1)]).astype(np.float32)
+
+    def close(self) -> None:
+        if self._camera is not None:
+            self._camera.close()
+            self._camera = None
 
 
 class TwinTargetGraspEnv(TwinArmEnv):

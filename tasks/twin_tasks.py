@@ -12,8 +12,10 @@ from typing import Any
 import gymnasium as gym
 
 from harness.errors import UserError
-from harness.registry import register_task
 from harness.task_api import ExpertPolicy, Task
+from tasks.rgb_variant import register_with_rgb
+
+TWIN_IMAGE_SHAPE = (3, 128, 128)  # the wrist camera's RGB, as the real arm's rgb tasks (tasks/real_tasks.py)
 
 
 class TwinTask(Task):
@@ -37,7 +39,7 @@ class TwinTask(Task):
         self.check_available()
         from tasks import twin_env
 
-        return getattr(twin_env, self.env_class)(horizon)
+        return getattr(twin_env, self.env_class)(horizon, self.image_shape)
 
     def make_expert(self) -> ExpertPolicy:
         from tasks.experts import twin_target_grasp
@@ -47,10 +49,14 @@ class TwinTask(Task):
     def env_args(self, horizon: int) -> dict[str, Any]:
         import mujoco
 
-        return super().env_args(horizon) | {"simulator": f"mujoco {mujoco.__version__}", "robot": "myCobot 280 twin (tasks/twin_model.py)", "control_hz": 10}
+        return (
+            super().env_args(horizon)
+            | {"simulator": f"mujoco {mujoco.__version__}", "robot": "myCobot 280 twin (tasks/twin_model.py)", "control_hz": 10}
+            | ({"image_shape": list(self.image_shape)} if self.image_shape else {})
+        )
 
 
-@register_task("target_grasp")
+@register_with_rgb("target_grasp", TWIN_IMAGE_SHAPE)
 class TargetGraspTwinTask(TwinTask):
     """Sim twin: grasp the target cube among two distractors, lift, turn and hold it (myCobot 280 model)."""
 
@@ -61,7 +67,7 @@ class TargetGraspTwinTask(TwinTask):
     expert_class = "TwinTargetGraspExpert"
 
 
-@register_task("high_shelf")
+@register_with_rgb("high_shelf", TWIN_IMAGE_SHAPE)
 class HighShelfTwinTask(TwinTask):
     """Sim twin: place the cube on the 4.5 cm shelf at the observed spot within 15 mm and 10 deg (myCobot 280 model)."""
 
@@ -72,7 +78,7 @@ class HighShelfTwinTask(TwinTask):
     expert_class = "TwinHighShelfExpert"
 
 
-@register_task("stacking")
+@register_with_rgb("stacking", TWIN_IMAGE_SHAPE)
 class StackingTwinTask(TwinTask):
     """Sim twin: stack the green cube on the blue one, then the red one on the green (myCobot 280 model)."""
 

@@ -106,3 +106,49 @@ def test_stacking_expert_stacks_green_then_red_on_blue():
     blue, green, red = (env.item_pos(i) for i in range(3))
     assert abs(green[2] - blue[2] - 0.025) < 0.004 and abs(red[2] - green[2] - 0.025) < 0.004
     env.close()
+
+
+def test_rgb_variant_sees_the_wrist_camera_not_the_objects_state():
+    """`target_grasp_rgb` (`--obs-mode rgb`): the real arm's rgb layout (proprioception, the target's
+    one-hot, then a (3, 128, 128) image in [0, 1]); seeded resets give the same frame; moving the
+    arm changes it; the cubes' privileged state is not in the observation."""
+    from harness.registry import task_name_for_obs_mode
+
+    assert task_name_for_obs_mode("target_grasp", "rgb") == "target_grasp_rgb"
+    task = get_task("target_grasp_rgb")
+    env = task.make_env(10)
+    try:
+        assert env.obs_keys == ("ee_pos", "ee_rot", "gripper", "joint_angles", "task", "image")  # tasks/mycobot_env.py's order
+        assert task.image_shape == (3, 128, 128) and env.image_offset == 3 + 6 + 1 + 6 + 3
+        obs, _ = env.reset(seed=3)
+        assert obs.shape == env.observation_space.shape == (env.image_offset + 3 * 128 * 128,)
+        image = obs[env.image_offset :].reshape(task.image_shape)
+        assert 0.0 <= image.min() and image.max() <= 1.0 and image.std() > 0.05  # a lit scene, not a blank frame
+        np.testing.assert_array_equal(obs, env.reset(seed=3)[0])
+        one_hot = obs[env.image_offset - 3 : env.image_offset]
+        assert int(np.argmax(one_hot)) == env.target_index
+        for _ in range(3):
+            moved = env.step(np.array([0, 0, 1.0, 0, 0, 0, -1]))[0]  # up 10 mm a step: the cubes shrink in view
+        assert np.abs(moved[env.image_offset :] - obs[env.image_offset :]).mean() > 0.005
+        state = get_task("target_grasp").make_env(10)
+        assert state.reset(seed=3)[0].shape[0] == env.image_offset + 5 * 3  # the state variant's extra: 3 cubes x 5
+        state.close()
+    finally:
+        env.close()
+
+
+def test_e2dt_runs_on_the_rgb_twin_through_the_cli(tmp_path):
+    """Offline logs with the wrist image, the DT's image encoder and an evaluation, end to end."""
+    import h5py
+
+    from tests.cli_helpers import harness
+
+    env = {"HARNESS_DATA_DIR": str(tmp_path / "data")}
+    run = harness("run", "--method", "e2dt", "--task", "target_grasp", "--obs-mode", "rgb", "--budget", "smoke", "--results", str(tmp_path / "r"), "--workers", "1", env=env, timeout=400)
+    assert run.returncode == 0, run.stdout + run.stderr
+    summaries = list((tmp_path / "r").rglob("summary.json"))
+    assert len(summaries) == 1 and summaries[0].parent.parts[-4] == "target_grasp_rgb"
+    (logs,) = (tmp_path / "data" / "target_grasp_rgb").glob("*.hdf5")
+    with h5py.File(logs) as f:
+        assert sorted(f["data/demo_0/obs"]) == sorted(["ee_pos", "ee_rot", "gripper", "joint_angles", "task", "image"])
+        assert f["data/demo_0/obs/image"].shape[1] == 3 * 128 * 128

@@ -239,7 +239,7 @@ def _fmt(value: Any) -> str:
 def sweep_command(
     method: Annotated[str | None, typer.Option(help="method whose hyperparameters are swept (default: the space's, else e2dt)")] = None,
     task: Annotated[str | None, typer.Option(help="task (default: the space's, else nut_assembly)")] = None,
-    obs_mode: Annotated[str | None, typer.Option(help="observation mode of the task: state or rgbd (ManiSkill; default: the task's)")] = None,
+    obs_mode: Annotated[str | None, typer.Option(help="observation mode of the task: state, rgbd (ManiSkill) or rgb (myCobot and its sim twins); default: the task's")] = None,
     space: Annotated[str | None, typer.Option(help="search space: a YAML path or a name in sweeps/ (default: sweeps/<method>_sensitivity.yaml)")] = None,
     trials: Annotated[int | None, typer.Option(help="finished trials the study ends with (tpe; default: the space's, else 40); grid: at most this many points")] = None,
     seeds_per_trial: Annotated[int | None, typer.Option(help="seeds (0..n-1) per trial; the objective is their mean final success (default: the space's, else 3)")] = None,
