@@ -136,10 +136,15 @@ def launch_jobs(
     return [outcomes[s.run_id] for s in specs]
 
 
+def jobs_to_run(specs: list[RunSpec], results: Path | str) -> int:
+    """How many of `specs` this launch will start (neither done nor running elsewhere)."""
+    store = RunStore(results)
+    return sum(1 for spec in specs if store.folder(spec).state() not in (DONE, RUNNING))
+
+
 def job_threads(specs: list[RunSpec], results: Path | str, launcher: str, workers: int | None, slurm: SlurmOptions | None, ray_cpus_per_job: float, requested: int | None) -> int:
     """Torch threads each job of this launch gets (threads_per_job.py), from the jobs left to run."""
-    store = RunStore(results)
-    todo = sum(1 for spec in specs if store.folder(spec).state() not in (DONE, RUNNING))
+    todo = jobs_to_run(specs, results)
     return threads_per_job(launcher, todo, workers, slurm_cpus=(slurm or SlurmOptions()).cpus_per_task, ray_cpus=ray_cpus_per_job, requested=requested)
 
 
@@ -155,15 +160,13 @@ def _eval_env(
     console: Console | None,
 ) -> dict[str, str]:
     """HARNESS_EVAL_WORKERS for every job: eval workers × concurrent jobs ≤ cores unless told otherwise."""
-    store = RunStore(results)
-    todo = sum(1 for s in specs if store.folder(s).state() not in (DONE, RUNNING))
+    todo = jobs_to_run(specs, results)
     concurrent = 1 if launcher == "local" and todo <= 1 else min(workers or default_workers(), max(todo, 1))
     share = cores_per_job(launcher, default_workers(), concurrent, (slurm or SlurmOptions()).cpus_per_task, ray_cpus_per_job)
     n, note = eval_workers_per_job(eval_workers, share, oversubscribe)
     if note and console is not None:
         console.print(note, soft_wrap=True, highlight=False, markup=False)
     return {"HARNESS_EVAL_WORKERS": str(n)}
-
 
 
 def _job_files(

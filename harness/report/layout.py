@@ -14,6 +14,11 @@ from dataclasses import dataclass
 PAPER_METHODS: tuple[str, ...] = ("dt", "her", "synther", "maple", "relo", "skilltree", "e2dt")
 ABLATION_METHODS: tuple[str, ...] = ("e2dt", "e2dt-quality-only", "e2dt-diversity-only", "dt")
 REFERENCE_METHOD = "e2dt"  # probability of improvement is of this method over each other one
+# A footnote under every table with a number of the method (what its cells count, where it differs
+# from the other methods' reading)
+METHOD_NOTES: dict[str, str] = {
+    "maple": "MAPLE: env steps are low-level simulator steps, the unit of every other method: a primitive of n steps spends n of the online budget, and the budget cuts a primitive that would run past it (methods/README.md, MAPLE).",
+}
 
 _METHOD_LABELS: dict[str, tuple[str, str]] = {  # name -> (Markdown, LaTeX)
     "dt": ("DT", "DT"),

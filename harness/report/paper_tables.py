@@ -9,7 +9,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from harness.report.layout import ABLATION_LABELS, ABLATION_METHODS, ABLATION_TASK, SuiteTable, TaskColumn, base_method, method_label, method_label_tex, method_order
+from harness.report.layout import ABLATION_LABELS, ABLATION_METHODS, ABLATION_TASK, METHOD_NOTES, SuiteTable, TaskColumn, base_method, method_label, method_label_tex, method_order
 from harness.report.model import Report, ReportOptions, TaskStats
 from harness.report.paper_values import PaperValue, lookup
 from harness.report.statistics import Estimate, mean_estimate
@@ -20,12 +20,6 @@ def paper_cells_of(values: list[PaperValue] | None, table: str, metric: str, col
     if values is None:
         return None
     return {(v.method, column_of(v)): (v.mean, v.ci) for v in lookup(values, table, metric).values()}
-
-
-MAPLE_STEPS_NOTE = Note(
-    "MAPLE: env steps are low-level simulator steps, the unit of every other method: a primitive of n steps spends n of the online budget, and the budget cuts a primitive that would run past it (methods/README.md, MAPLE).",
-    "MAPLE: env steps are low-level simulator steps, the unit of every other method: a primitive of n steps spends n of the online budget, and the budget cuts a primitive that would run past it (methods/README.md, MAPLE).",
-)
 
 
 def suite_table(
@@ -54,8 +48,9 @@ def suite_table(
         )
     ]
     notes += variant_notes(report, suite.key, columns, methods, variants)
-    if "maple" in methods and any(cells.get(("maple", c.task)) is not None for c in columns):
-        notes.append(MAPLE_STEPS_NOTE)
+    for method, text in METHOD_NOTES.items():
+        if method in methods and any(cells.get((method, c.task)) is not None for c in columns):
+            notes.append(Note(text, escape_latex(text)))
     if paper is not None and not paper_cells:
         notes.append(Note("The paper prints no numbers for this table (a figure only); nothing to compare.", "The paper prints no numbers for this table (a figure only); nothing to compare."))
         paper_cells = None
