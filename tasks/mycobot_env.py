@@ -113,7 +113,7 @@ class MyCobotEnv(gym.Env):
         self._t, self._success = 0, False
         self.episode_operator_marks = []
         stage, _ = self.logic.update(self._state, self.arm.gripper_command)
-        return self._obs(), {"success": False, "stage": stage, "operator": not self.logic.has_detector}
+        return self._observe(), {"success": False, "stage": stage, "operator": not self.logic.has_detector}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         command = np.clip(np.asarray(action, dtype=np.float64).reshape(ACTION_DIM), -1.0, 1.0)
@@ -135,7 +135,7 @@ class MyCobotEnv(gym.Env):
             self.episode_operator_marks.append(self._t)
         reward = 1.0 if self._success else stage / len(self.logic.stage_names)
         info = {"success": bool(self._success), "stage": int(stage), "operator": not self.logic.has_detector}
-        return self._obs(), float(reward), False, self._t >= self.horizon, info
+        return self._observe(), float(reward), False, self._t >= self.horizon, info
 
     def close(self) -> None:
         if self.camera is not None:
@@ -153,6 +153,18 @@ class MyCobotEnv(gym.Env):
         s = self.state
         target = self.arm.target if self.arm.target is not None else s.coords
         return np.concatenate([s.angles, s.coords, [s.gripper], target, [self.arm.gripper_command]]).astype(np.float64)
+
+    def _observe(self) -> np.ndarray:
+        """The observation; a camera that fails (unplugged, no frame) stops the arm first."""
+        try:
+            return self._obs()
+        except KeyboardInterrupt:
+            self.arm.stop_reasons.append("Ctrl-C")
+            self.arm._send_stop()
+            raise
+        except Exception as exc:
+            self.arm.stop(f"wrist camera failed: {type(exc).__name__}: {exc}")
+            raise  # not reached: stop() raises ArmStopped
 
     def _obs(self) -> np.ndarray:
         s = self.state

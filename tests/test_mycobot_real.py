@@ -241,3 +241,45 @@ def test_harness_runs_bc_against_the_fake_arm(arm_config, tmp_path):
     # an environment left open at the process's exit gets a stop, after its last motion command
     last_motion = max(i for i, c in enumerate(fake.commands) if c == SEND_COORDS)
     assert all(i > last_motion for i, c in enumerate(fake.commands) if c == STOP)
+
+
+def _write_video(path: Path, rgb_colours: list[tuple[int, int, int]]) -> None:
+    """A short MJPG video, one solid colour per frame: a camera OpenCV opens like a device."""
+    import cv2
+
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (64, 48))
+    assert writer.isOpened()
+    for r, g, b in rgb_colours:
+        writer.write(np.full((48, 64, 3), (b, g, r), dtype=np.uint8))  # OpenCV frames are BGR
+    writer.release()
+
+
+def test_rgb_variant_reads_the_wrist_camera_through_opencv_and_a_lost_camera_stops_the_arm(tmp_path, monkeypatch):
+    """`target_grasp_real_rgb` with `camera: {device: <video file>}`: OpenCV's VideoCapture gives
+    each step's frame, resized to (3, 128, 128) RGB in [0, 1]; when it has no frame left (an
+    unplugged camera) the arm gets a stop (never release_all_servos) and the step raises ArmStopped."""
+    pytest.importorskip("cv2")
+    colours = [(255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 0, 0)]
+    video = tmp_path / "wrist.avi"
+    _write_video(video, colours)
+    fake = FakeMyCobot(start_coords=tuple(HOME))
+    try:
+        path = write_config(tmp_path / "mycobot280.yaml", fake.port, camera={"device": str(video), "warmup_frames": 0})
+        monkeypatch.setenv("HARNESS_MYCOBOT_CONFIG", str(path))
+        task = get_task("target_grasp_real_rgb")
+        environment = task.make_env(40, announce=lambda line: None)
+        try:
+            assert environment.obs_keys[-1] == "image" and task.image_shape == (3, 128, 128)
+            frames = [environment.reset(seed=0)[0]]
+            frames += [environment.step(np.zeros(7))[0] for _ in colours[1:]]
+            for obs, colour in zip(frames, colours, strict=True):
+                image = obs[environment.image_offset :].reshape(task.image_shape)
+                assert 0.0 <= image.min() and image.max() <= 1.0
+                np.testing.assert_allclose(image.mean(axis=(1, 2)), np.array(colour) / 255.0, atol=0.08)  # MJPG is lossy
+            with pytest.raises(ArmStopped, match="wrist camera failed"):
+                environment.step(np.zeros(7))
+            assert STOP in fake.commands and RELEASE_ALL_SERVOS not in fake.commands
+        finally:
+            environment.close()
+    finally:
+        fake.close()
