@@ -1,5 +1,6 @@
 import os
 import signal
+import sys
 
 import pytest
 
@@ -41,6 +42,16 @@ def _restore_stop_signal_handlers():
     """A test that runs a job in this process installs the job's SIGINT/SIGTERM handlers
     (harness/launch/job_file.py); put the previous ones back, so a later test's Ctrl-C is Python's."""
     saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    # Every test starts with Python's own Ctrl-C: SIGINT unblocked and handled by
+    # default_int_handler, set through sigaction again (a library that ignored or blocked it at
+    # the C level, where getsignal cannot see it, would otherwise make a Ctrl-C test here, and the
+    # subprocesses a test starts, which inherit an ignored or blocked SIGINT, deaf to it).
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     yield
     for s, handler in saved.items():
-        signal.signal(s, handler)
+        if handler is not None:  # None: a handler installed outside Python, left as it is
+            signal.signal(s, handler)
+    job_file = sys.modules.get("harness.launch.job_file")
+    if job_file is not None:
+        job_file.reset_stopping()  # a stop signal a test sent must not stop a later test's jobs
