@@ -58,8 +58,8 @@ class RateKeeper:
     def wait(self) -> None:
         period = 1.0 / self.hz
         now = time.monotonic()
-        if self._next is None:
-            self._next = now + period
+        if self._next is None:  # the first step after a reset returns at once and anchors the clock
+            self._next = now
         elif now > self._next + self.tolerance * period:
             self.overruns += 1
             self._next = now
