@@ -50,7 +50,6 @@ class WristCamera:
         if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
             raise ValueError(f"image {width}x{height} is larger than the model's off-screen buffer")
         self.model = model
-        self.height, self.width = height, width
         self._context = gl_context(width, height)
         self._context.make_current()
         self._scene = mujoco.MjvScene(model, maxgeom=1000)
