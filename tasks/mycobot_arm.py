@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import atexit
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -215,11 +217,12 @@ class SafeArm:
 
     # -- internals -------------------------------------------------------------------------
 
-    def _call(self, name: str, *args: Any) -> Any:
-        """One pymycobot call; an exception or Ctrl-C stops the arm and re-raises as ArmStopped
-        (KeyboardInterrupt stays a KeyboardInterrupt, after the stop)."""
+    @contextmanager
+    def stop_on_failure(self, what: str) -> Iterator[None]:
+        """Around work the arm depends on: Ctrl-C stops the arm and stays a KeyboardInterrupt; any
+        other exception stops it and is re-raised as ArmStopped("<what>: <error>")."""
         try:
-            return getattr(self.robot, name)(*args)
+            yield
         except KeyboardInterrupt:
             self.stop_reasons.append("Ctrl-C")
             self._send_stop()
@@ -227,7 +230,12 @@ class SafeArm:
         except ArmStopped:
             raise
         except Exception as exc:
-            self.stop(f"myCobot {name} failed on {self.config.port}: {type(exc).__name__}: {exc}")
+            self.stop(f"{what}: {type(exc).__name__}: {exc}")
+
+    def _call(self, name: str, *args: Any) -> Any:
+        """One pymycobot call, stopping the arm when it fails (`stop_on_failure`)."""
+        with self.stop_on_failure(f"myCobot {name} failed on {self.config.port}"):
+            return getattr(self.robot, name)(*args)
 
     def _send_stop(self) -> None:
         try:

@@ -117,15 +117,11 @@ class MyCobotEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         command = np.clip(np.asarray(action, dtype=np.float64).reshape(ACTION_DIM), -1.0, 1.0)
-        try:
+        with self.arm.stop_on_failure("control step failed"):
             self.arm.command_delta(command[:6], float(command[6]))
             self.arm.rate.wait()
             self._state = self.arm.read()
             self.arm.check_in_box(self._state)
-        except KeyboardInterrupt:
-            self.arm.stop_reasons.append("Ctrl-C")
-            self.arm._send_stop()
-            raise
         self._t += 1
         stage, detected = self.logic.update(self._state, self.arm.gripper_command)
         if self.logic.has_detector:
@@ -156,15 +152,8 @@ class MyCobotEnv(gym.Env):
 
     def _observe(self) -> np.ndarray:
         """The observation; a camera that fails (unplugged, no frame) stops the arm first."""
-        try:
+        with self.arm.stop_on_failure("wrist camera failed"):
             return self._obs()
-        except KeyboardInterrupt:
-            self.arm.stop_reasons.append("Ctrl-C")
-            self.arm._send_stop()
-            raise
-        except Exception as exc:
-            self.arm.stop(f"wrist camera failed: {type(exc).__name__}: {exc}")
-            raise  # not reached: stop() raises ArmStopped
 
     def _obs(self) -> np.ndarray:
         s = self.state
