@@ -47,13 +47,13 @@ budgets:
     diffusion_blocks: 3
     diffusion_steps: 1000
     sample_steps: 32
-  medium:
-    net_arch: [128, 128]
-    batch_size: 128
+  medium:                        # the low end of the issue's ranges: one cycle ~3 min on an idle core
+    net_arch: [128, 128]           # (width 512 / 4 blocks / 10k steps / 100k x 64 Heun: ~33 min;
+    batch_size: 128                #  methods/README.md, "SynthER")
     gradient_steps: 5
     retrain_every: 2000
-    synthetic_size: 100000
-    diffusion_width: 512
-    diffusion_blocks: 4
-    diffusion_steps: 10000
-    sample_steps: 64
+    synthetic_size: 50000
+    diffusion_width: 256
+    diffusion_blocks: 3
+    diffusion_steps: 5000
+    sample_steps: 32
