@@ -106,3 +106,21 @@ def test_the_committed_reference_report_rerenders_byte_identically(monkeypatch):
     report = build_report(ReportOptions(results=Path("reports/reference/records"), out=Path("reports/reference"), compare_paper=True, variants=True))
     for relative, data in sorted(report.files.items()):
         assert (REFERENCE / relative).read_bytes() == data, f"reports/reference/{relative} differs from a fresh render"
+
+
+# The other committed reports and the options their READMEs give (reports/<name>/README.md).
+COMMITTED_REPORTS = {
+    "sim_twin": {"budget": "quick", "methods": ["bc", "dt", "e2dt"], "compare_paper": True, "expected_seeds": 3},
+    "baselines": {"methods": ["skilltree", "dt"], "expected_seeds": 3},
+}
+
+
+@pytest.mark.parametrize("name", sorted(COMMITTED_REPORTS))
+def test_the_other_committed_reports_rerender_byte_identically(monkeypatch, name):
+    folder = REPO / "reports" / name
+    assert (folder / "records").is_dir() and (folder / "README.md").is_file()
+    monkeypatch.chdir(REPO)
+    options = ReportOptions(results=Path(f"reports/{name}/records"), out=Path(f"reports/{name}"), **COMMITTED_REPORTS[name])
+    report = build_report(options)
+    for relative, data in sorted(report.files.items()):
+        assert (folder / relative).read_bytes() == data, f"reports/{name}/{relative} differs from a fresh render"
