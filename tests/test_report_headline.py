@@ -111,7 +111,7 @@ def test_the_committed_reference_report_rerenders_byte_identically(monkeypatch):
 # The other committed reports and the options their READMEs give (reports/<name>/README.md).
 COMMITTED_REPORTS = {
     "sim_twin": {"budget": "quick", "methods": ["bc", "dt", "e2dt"], "compare_paper": True, "expected_seeds": 3},
-    "baselines": {"methods": ["skilltree", "dt"], "expected_seeds": 3},
+    "baselines": {"methods": ["skilltree", "dt", "synther", "sac"], "expected_seeds": 3},
 }
 
 
