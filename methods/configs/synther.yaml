@@ -47,9 +47,10 @@ budgets:
     diffusion_blocks: 3
     diffusion_steps: 1000
     sample_steps: 32
-  medium:                        # the low end of the issue's ranges: one cycle ~3 min on an idle core
-    net_arch: [128, 128]           # (width 512 / 4 blocks / 10k steps / 100k x 64 Heun: ~33 min;
-    batch_size: 128                #  methods/README.md, "SynthER")
+  medium:                        # the low end of the issue's ranges: one cycle ~3 min beside one other run
+    # (width 512 / 4 blocks / 10k steps / 100k x 64 Heun steps: ~33 min; methods/README.md, "SynthER")
+    net_arch: [128, 128]
+    batch_size: 128
     gradient_steps: 5
     retrain_every: 2000
     synthetic_size: 50000
