@@ -17,7 +17,6 @@ from harness.report.statistics import Estimate
 from tests.test_report_helpers import write_run
 
 REPO = Path(__file__).resolve().parent.parent
-REFERENCE = REPO / "reports" / "reference"
 
 
 def _headline_rows(report) -> dict[tuple[str, str, str], dict]:
@@ -98,27 +97,20 @@ def test_context_line_names_the_reference_and_the_paper(tmp_path):
     assert "no reference benchmark cell" in context_line("relo", "lift", "medium", 0.5, results, paper)
 
 
-def test_the_committed_reference_report_rerenders_byte_identically(monkeypatch):
-    """reports/reference/ is `harness report --results reports/reference/records --out reports/reference --compare-paper --variants`,
-    run from the repository root (the index page names the --results folder as given)."""
-    assert (REFERENCE / "records").is_dir(), "the reference benchmark's records are committed under reports/reference/records"
-    monkeypatch.chdir(REPO)
-    report = build_report(ReportOptions(results=Path("reports/reference/records"), out=Path("reports/reference"), compare_paper=True, variants=True))
-    for relative, data in sorted(report.files.items()):
-        assert (REFERENCE / relative).read_bytes() == data, f"reports/reference/{relative} differs from a fresh render"
-
-
-# The other committed reports and the options their READMEs give (reports/<name>/README.md).
+# The committed reports and the `harness report` options their READMEs give (reports/<name>/README.md),
+# run from the repository root (the index page names the --results folder as given).
 COMMITTED_REPORTS = {
+    "reference": {"compare_paper": True, "variants": True},
     "sim_twin": {"budget": "quick", "methods": ["bc", "dt", "e2dt"], "compare_paper": True, "expected_seeds": 3},
     "baselines": {"methods": ["skilltree", "dt", "synther", "sac"], "expected_seeds": 3},
 }
 
 
 @pytest.mark.parametrize("name", sorted(COMMITTED_REPORTS))
-def test_the_other_committed_reports_rerender_byte_identically(monkeypatch, name):
+def test_the_committed_reports_rerender_byte_identically(monkeypatch, name):
     folder = REPO / "reports" / name
-    assert (folder / "records").is_dir() and (folder / "README.md").is_file()
+    assert (folder / "records").is_dir(), f"the {name} report's records are committed under reports/{name}/records"
+    assert (folder / "README.md").is_file()
     monkeypatch.chdir(REPO)
     options = ReportOptions(results=Path(f"reports/{name}/records"), out=Path(f"reports/{name}"), **COMMITTED_REPORTS[name])
     report = build_report(options)
