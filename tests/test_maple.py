@@ -279,3 +279,8 @@ def test_harness_run_maple_on_lift_smoke_end_to_end_with_the_primitive_histogram
         assert np.allclose(sums[selection["phase"] == "online"], 1.0, atol=1e-3), prefix
     train = pd.read_csv(folder / "train.csv").query("phase == 'online'")
     assert int(train["primitive_steps"].sum()) == 80
+    from harness.report.build import ReportOptions, build_report
+
+    report = build_report(ReportOptions(results=results, out=tmp_path / "report", reps=20))
+    usage = report.files["tables/choice_usage_maple.md"].decode()
+    assert "| Task @ env steps | " + " | ".join(PRIMITIVES) + " |" in usage and "lift @ 80 (n=1)" in usage

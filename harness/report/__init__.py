@@ -3,7 +3,7 @@
 Modules, one idea each:
 
     layout.py            what the paper's tables are (rows, columns, labels); one colour per method
-    records.py           finished run records -> tidy frames (runs, eval curves, selection diagnostics)
+    records.py           finished run records -> tidy frames (runs, eval curves, selection diagnostics, choice usage)
     statistics.py        rliable estimates (stratified bootstrap, fixed seed), env steps to a threshold
     tables.py            a table model rendered as Markdown and as LaTeX (booktabs)
     figures.py           matplotlib/rliable figures as deterministic PNG and PDF bytes
@@ -13,6 +13,7 @@ Modules, one idea each:
     rliable_sections.py  IQM / mean aggregates, performance profiles, probability of improvement,
                          sample-efficiency curves, env steps to X% success
     sensitivity.py       success vs k/N, eta, H, K from sweep runs; Optuna importances
+    choice_usage.py      per-evaluation usage of named discrete choices (MAPLE's primitives)
     index_page.py        reports/index.md
     build.py             builds every output in memory, then writes them; results.csv
     cli.py               `report_command`, the Typer command (registered in harness/cli.py)

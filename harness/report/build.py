@@ -20,6 +20,7 @@ import pandas as pd
 from harness.atomic_files import write_bytes_atomic
 from harness.errors import UserError
 from harness.report import figures
+from harness.report.choice_usage import choice_usage_section
 from harness.report.headline import headline_section
 from harness.report.index_page import index_markdown
 from harness.report.layout import (
@@ -208,6 +209,9 @@ def build_report(opts: ReportOptions) -> Report:
     headline_section(report, main, opts)
     paper_tables(report, main, scores, stats, opts, paper)
     rliable_and_curves(report, main, main_evals, scores, stats, opts)
+    main_usage = records.usage[records.usage["run_id"].isin(set(main["run_id"]))].copy()
+    main_usage["method"] = main_usage["run_id"].map(dict(zip(main["run_id"], main["method"], strict=True)))
+    choice_usage_section(report, main_usage)
     sensitivity_section(report, records, opts)
 
     report.files["results.csv"] = results_csv(report.rows)

@@ -12,9 +12,15 @@ Frames:
                 deployable policies, summary.json `variants`, e.g. SkillTree's distilled tree)
     evals       one row per evaluation: run_id, budget, task, method, variant, seed, env_steps,
                 success_once
+    usage       one row per logged choice-usage fraction: run_id, task, method, variant, seed,
+                env_steps, source (eval / train), choice, fraction
 `redundancy` / `diversity`: the mean of selection.csv's columns over the run's online-phase
 refresh rows (rows with phase == "online" when the file has a phase column, otherwise rows
 with env_steps > 0); NaN when the run has no such rows.
+`usage`: a method that picks among named discrete choices (MAPLE's primitives) logs, per
+evaluation, selection.csv columns `eval_<choice>` and `train_<choice>` (fractions of the choices
+made in the evaluation episodes / in training since the previous evaluation); a column counts
+only when both of its pair exist.
 """
 
 from __future__ import annotations
@@ -32,6 +38,8 @@ from harness.store import DONE, RunFolder, RunStore
 
 RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants"]
 EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once"]
+USAGE_COLUMNS = ["run_id", "task", "method", "variant", "seed", "env_steps", "source", "choice", "fraction"]
+USAGE_SOURCES = ("eval", "train")
 
 
 @dataclass
@@ -41,11 +49,14 @@ class Records:
     configs: dict[str, dict[str, Any]]  # run_id -> resolved config (config.json "config")
     skipped: list[str] = field(default_factory=list)  # "run_id: why" for unreadable records
     unfinished: list[str] = field(default_factory=list)  # "run_id: state" for folders not (yet) finished
+    usage: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=USAGE_COLUMNS))
 
     def select(self, mask: pd.Series) -> Records:
         runs = self.runs[mask].reset_index(drop=True)
-        evals = self.evals[self.evals["run_id"].isin(set(runs["run_id"]))].reset_index(drop=True)
-        return Records(runs, evals, {k: v for k, v in self.configs.items() if k in set(runs["run_id"])}, list(self.skipped), list(self.unfinished))
+        kept = set(runs["run_id"])
+        evals = self.evals[self.evals["run_id"].isin(kept)].reset_index(drop=True)
+        usage = self.usage[self.usage["run_id"].isin(kept)].reset_index(drop=True)
+        return Records(runs, evals, {k: v for k, v in self.configs.items() if k in kept}, list(self.skipped), list(self.unfinished), usage)
 
 
 def selection_diagnostics(path: Path) -> tuple[float, float, int]:
@@ -65,6 +76,28 @@ def selection_diagnostics(path: Path) -> tuple[float, float, int]:
         values.append(float(data.mean()) if len(data) else float("nan"))
     used = int(len(rows)) if any(c in rows.columns for c in ("redundancy", "diversity")) else 0
     return values[0], values[1], used
+
+
+def choice_usage(path: Path) -> pd.DataFrame:
+    """selection.csv's `eval_<choice>` / `train_<choice>` pairs in long form: env_steps, source,
+    choice, fraction (empty when the file has no such pair or no env_steps column)."""
+    if not path.exists() or path.stat().st_size == 0:
+        return pd.DataFrame(columns=["env_steps", "source", "choice", "fraction"])
+    frame = pd.read_csv(path)
+    choices = [c.removeprefix("eval_") for c in frame.columns if c.startswith("eval_") and f"train_{c.removeprefix('eval_')}" in frame.columns]
+    if not choices or "env_steps" not in frame.columns:
+        return pd.DataFrame(columns=["env_steps", "source", "choice", "fraction"])
+    parts = []
+    for source in USAGE_SOURCES:
+        wide = frame[["env_steps"] + [f"{source}_{c}" for c in choices]].rename(columns={f"{source}_{c}": c for c in choices})
+        long = wide.melt(id_vars="env_steps", var_name="choice", value_name="fraction")
+        long["source"] = source
+        parts.append(long)
+    usage = pd.concat(parts, ignore_index=True)
+    usage["env_steps"] = pd.to_numeric(usage["env_steps"], errors="coerce")
+    usage["fraction"] = pd.to_numeric(usage["fraction"], errors="coerce")
+    usage = usage.dropna(subset=["env_steps", "fraction"]).astype({"env_steps": np.int64})
+    return usage[["env_steps", "source", "choice", "fraction"]]
 
 
 def _load_one(folder: RunFolder) -> tuple[dict[str, Any], pd.DataFrame, dict[str, Any]]:
@@ -108,6 +141,13 @@ def _load_one(folder: RunFolder) -> tuple[dict[str, Any], pd.DataFrame, dict[str
     return run, evals[EVAL_COLUMNS], config
 
 
+def _load_usage(folder: RunFolder, run: dict[str, Any]) -> pd.DataFrame:
+    usage = choice_usage(folder.csv("selection"))
+    for key in ("run_id", "task", "method", "variant", "seed"):
+        usage[key] = run[key]
+    return usage[USAGE_COLUMNS]
+
+
 def unfinished_reason(folder: RunFolder, state: str) -> str:
     status = folder.status()
     if folder.damaged(folder.status_file):
@@ -119,7 +159,7 @@ def unfinished_reason(folder: RunFolder, state: str) -> str:
 def load_records(results: Path) -> Records:
     """Every finished run under `results`, in sorted run-id order; every other folder holding a
     spec.json is listed in `skipped` (finished but unreadable) or `unfinished`, with why."""
-    runs, evals, configs, skipped, unfinished = [], [], {}, [], []
+    runs, evals, usages, configs, skipped, unfinished = [], [], [], {}, [], []
     for folder in RunStore(results).iter_folders():
         state = folder.state()
         if state != DONE:
@@ -127,16 +167,21 @@ def load_records(results: Path) -> Records:
             continue
         try:
             run, run_evals, config = _load_one(folder)
+            usage = _load_usage(folder, run)
         except (ValueError, KeyError, TypeError, pd.errors.ParserError) as exc:
             skipped.append(f"{folder.path.relative_to(results)}: {exc}")
             continue
         runs.append(run)
         evals.append(run_evals)
+        if not usage.empty:
+            usages.append(usage)
         configs[run["run_id"]] = config
     run_frame = pd.DataFrame(runs, columns=RUN_COLUMNS).sort_values("run_id", kind="stable").reset_index(drop=True)
     eval_frame = pd.concat(evals, ignore_index=True) if evals else pd.DataFrame(columns=EVAL_COLUMNS)
     eval_frame = eval_frame.sort_values(["run_id", "env_steps"], kind="stable").reset_index(drop=True)
-    return Records(run_frame, eval_frame, configs, sorted(skipped), sorted(unfinished))
+    usage_frame = pd.concat(usages, ignore_index=True) if usages else pd.DataFrame(columns=USAGE_COLUMNS)
+    usage_frame = usage_frame.sort_values(["run_id", "env_steps", "source"], kind="stable").reset_index(drop=True)
+    return Records(run_frame, eval_frame, configs, sorted(skipped), sorted(unfinished), usage_frame)
 
 
 def split_names(text: str | None) -> list[str] | None:
