@@ -43,7 +43,7 @@ OBS_MODES = ("state", "rgbd")
 INSTALL_HINT = "pip install mani-skill==3.0.1 'numpy<2'"
 VULKAN_FIX = (
     "ManiSkill needs a Vulkan device even for CPU simulation and none was found (SAPIEN: {error}){icd}: "
-    "run `bash .ci/maniskill_system_deps.sh` (Debian 12: apt-get install -y -t bookworm-backports libvulkan1 mesa-vulkan-drivers, "
+    "run `bash .ci/mesa_system_deps.sh` (Debian 12: apt-get install -y -t bookworm-backports libvulkan1 mesa-vulkan-drivers, "
     "i.e. Mesa >= 23 lavapipe; Debian 13: apt-get install -y libvulkan1 mesa-vulkan-drivers), or install a GPU driver with Vulkan; see tasks/MANISKILL.md"
 )
 

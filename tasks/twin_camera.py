@@ -5,7 +5,7 @@ camera (tasks/mycobot_camera.py).
 The OpenGL context is made here rather than through `mujoco.Renderer`, whose backend is fixed
 when `mujoco` is first imported (from MUJOCO_GL, else GLFW, which needs a display): this picks
 MUJOCO_GL if it names egl or osmesa, else EGL, so the rgb twins render headless on a CPU machine
-(Mesa's EGL with llvmpipe; `libegl1`, installed by .ci/run) whatever imported MuJoCo first.
+(Mesa's EGL with llvmpipe; `libegl1`, installed by .ci/mesa_system_deps.sh) whatever imported MuJoCo first.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def gl_context(width: int, height: int) -> Any:
     except Exception as error:  # a missing libEGL / libOSMesa, no EGL device
         raise UserError(
             f"the twin's wrist camera needs off-screen OpenGL ({backend}): {type(error).__name__}: {error}; "
-            "install libegl1 (apt-get install libegl1 libegl-mesa0) or set MUJOCO_GL=osmesa with libosmesa6"
+            "run `bash .ci/mesa_system_deps.sh` (it installs libegl1 libegl-mesa0 from the same Mesa as the Vulkan driver) or set MUJOCO_GL=osmesa with libosmesa6"
         ) from None
     return context
 

@@ -229,7 +229,7 @@ def test_missing_vulkan_device_is_one_line_with_the_fix(failing_runs):
     proc, folder = failing_runs["no_vulkan"]
     assert proc.returncode == 2, proc.stderr
     lines = error_lines(proc)
-    assert len(lines) == 1 and "Vulkan" in lines[0] and "maniskill_system_deps.sh" in lines[0] and "mesa-vulkan-drivers" in lines[0], proc.stderr
+    assert len(lines) == 1 and "Vulkan" in lines[0] and "mesa_system_deps.sh" in lines[0] and "mesa-vulkan-drivers" in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (folder / "data").exists()
 

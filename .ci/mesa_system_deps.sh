@@ -1,42 +1,51 @@
 #!/usr/bin/env bash
-# System dependency of the ManiSkill tasks (tasks/MANISKILL.md): a Vulkan driver.
-#
-# ManiSkill 3 / SAPIEN 3 need a Vulkan device even for state-only CPU simulation (loading a
-# scene builds render materials). On a machine without a GPU the CPU driver lavapipe
-# (mesa-vulkan-drivers) provides one, but it must be Mesa >= 23: Debian 12's Mesa 22.3 lacks
-# descriptorBindingPartiallyBound and SAPIEN says "failed to find a rendering device".
+# The project's system dependencies from Mesa, in one apt call so that they come from one Mesa:
+#   - a Vulkan driver for the ManiSkill tasks (tasks/MANISKILL.md): ManiSkill 3 / SAPIEN 3 need
+#     a Vulkan device even for state-only CPU simulation (loading a scene builds render
+#     materials). Without a GPU the CPU driver lavapipe (mesa-vulkan-drivers) provides one, but
+#     it must be Mesa >= 23: Debian 12's Mesa 22.3 lacks descriptorBindingPartiallyBound and
+#     SAPIEN says "failed to find a rendering device".
+#   - EGL for the sim twins' wrist camera (tasks/twin_camera.py renders off-screen with Mesa's
+#     llvmpipe through libegl1 / libegl-mesa0), which must match the Mesa (mesa-libgallium) the
+#     Vulkan driver brought.
 #   Debian 12 (bookworm): Mesa from bookworm-backports, through an apt source derived from the
 #                         machine's own Debian source (same mirror URIs, suite bookworm-backports).
 #   Debian 13+ (trixie):  the system Mesa (25) is new enough.
-# Idempotent: does nothing when a new enough mesa-vulkan-drivers and libvulkan1 are installed.
-# Run as root (or with sudo available).
+# Idempotent: does nothing when all of PACKAGES are installed and mesa-vulkan-drivers and
+# libegl-mesa0 are Mesa >= 23. Run as root (or with sudo available).
 set -euo pipefail
 
 MIN_MESA=23
+PACKAGES=(libvulkan1 mesa-vulkan-drivers libegl1 libegl-mesa0)
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
 
 installed_version() { dpkg-query -W -f='${Version}' "$1" 2>/dev/null || true; }
 
 mesa_ok() {
-    local v
-    v="$(installed_version mesa-vulkan-drivers)"
-    [ -n "$v" ] && [ -n "$(installed_version libvulkan1)" ] && dpkg --compare-versions "$v" ge "$MIN_MESA"
+    local p v
+    for p in "${PACKAGES[@]}"; do [ -n "$(installed_version "$p")" ] || return 1; done
+    for p in mesa-vulkan-drivers libegl-mesa0; do
+        v="$(installed_version "$p")"
+        dpkg --compare-versions "$v" ge "$MIN_MESA" || return 1
+    done
 }
 
+mesa_versions() { echo "mesa-vulkan-drivers $(installed_version mesa-vulkan-drivers), libegl-mesa0 $(installed_version libegl-mesa0)"; }
+
 if mesa_ok; then
-    echo "maniskill system deps: mesa-vulkan-drivers $(installed_version mesa-vulkan-drivers) already installed"
+    echo "mesa system deps: $(mesa_versions) already installed"
     exit 0
 fi
 
 if [ ! -r /etc/debian_version ]; then
-    echo "maniskill system deps: not a Debian system; install a Vulkan driver (Mesa >= $MIN_MESA lavapipe, or a GPU driver) yourself" >&2
+    echo "mesa system deps: not a Debian system; install a Vulkan driver (Mesa >= $MIN_MESA lavapipe, or a GPU driver) and Mesa's EGL yourself" >&2
     exit 1
 fi
 debian_major="$(cut -d. -f1 /etc/debian_version)"
 
 if [ "$debian_major" = 12 ]; then
-    BACKPORTS=/etc/apt/sources.list.d/maniskill-bookworm-backports.sources
+    BACKPORTS=/etc/apt/sources.list.d/maniskill-bookworm-backports.sources  # name kept: machines set up before have it
     if ! grep -rqs "bookworm-backports" /etc/apt/sources.list /etc/apt/sources.list.d/; then
         # Find the machine's own source for suite "bookworm" (deb822 *.sources, else one-line sources.list).
         stanza=""
@@ -82,25 +91,25 @@ if [ "$debian_major" = 12 ]; then
                 }' /etc/apt/sources.list)"
         fi
         if [ -z "$stanza" ]; then
-            echo "maniskill system deps: found no apt source for Debian bookworm to derive bookworm-backports from; add bookworm-backports yourself and rerun" >&2
+            echo "mesa system deps: found no apt source for Debian bookworm to derive bookworm-backports from; add bookworm-backports yourself and rerun" >&2
             exit 1
         fi
-        echo "maniskill system deps: adding $BACKPORTS:"
+        echo "mesa system deps: adding $BACKPORTS:"
         echo "$stanza" | sed 's/^/    /'
         echo "$stanza" | $SUDO tee "$BACKPORTS" >/dev/null
     fi
     $SUDO apt-get update
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends -t bookworm-backports libvulkan1 mesa-vulkan-drivers
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends -t bookworm-backports "${PACKAGES[@]}"
 elif [ "$debian_major" -ge 13 ] 2>/dev/null; then
     $SUDO apt-get update
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends libvulkan1 mesa-vulkan-drivers
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends "${PACKAGES[@]}"
 else
-    echo "maniskill system deps: Debian $(cat /etc/debian_version) is not supported (need 12 with backports, or 13+)" >&2
+    echo "mesa system deps: Debian $(cat /etc/debian_version) is not supported (need 12 with backports, or 13+)" >&2
     exit 1
 fi
 
 if ! mesa_ok; then
-    echo "maniskill system deps: mesa-vulkan-drivers $(installed_version mesa-vulkan-drivers) is older than $MIN_MESA after installing" >&2
+    echo "mesa system deps: after installing, $(mesa_versions): one is missing or older than Mesa $MIN_MESA" >&2
     exit 1
 fi
-echo "maniskill system deps: mesa-vulkan-drivers $(installed_version mesa-vulkan-drivers) installed"
+echo "mesa system deps: $(mesa_versions) installed"
