@@ -71,3 +71,13 @@ def test_the_usage_table_is_in_the_index_under_its_section(tmp_path):
     index = report.files["index.md"].decode()
     assert "Choice usage" in index and "choice_usage_maple" in index
     assert r"\texttt{eval\_<choice>}" in report.files["tables/choice_usage_maple.tex"].decode()
+
+
+def test_a_variant_row_gets_its_own_table_under_a_plain_file_name(tmp_path):
+    results = tmp_path / "results"
+    eval_shares, train_shares, final = SEEDS[0]
+    write_run(results, "maple", "lift", 0, (0.0, 0.0, final), selection=_usage_rows(eval_shares, train_shares))
+    write_run(results, "maple", "lift", 0, (0.0, 0.0, final), overrides={"offline_logs": "none"}, selection=_usage_rows(train_shares, eval_shares))
+    report = build_report(ReportOptions(results=results, out=tmp_path / "out", reps=20, variants=True))
+    assert {"tables/choice_usage_maple.md", "tables/choice_usage_maple_offline_logs_none.md"} <= set(report.files)
+    assert "MAPLE (offline_logs=none): choice usage" in report.files["tables/choice_usage_maple_offline_logs_none.md"].decode()

@@ -11,6 +11,8 @@ cell `eval % / train %`, each the mean over the seeds that logged that row. Trai
 
 from __future__ import annotations
 
+import re
+
 import pandas as pd
 
 from harness.report.layout import method_label, method_label_tex, method_order, task_label, task_order
@@ -22,6 +24,11 @@ SECTION = "Choice usage"
 
 def _share(values: pd.Series) -> str:
     return f"{values.mean() * 100:.0f}" if len(values) else "—"
+
+
+def table_key(method: str) -> str:
+    """`choice_usage_maple`, `choice_usage_maple_offline_logs_none` for the row maple[offline_logs=none]."""
+    return "choice_usage_" + re.sub(r"[^A-Za-z0-9]+", "_", method).strip("_")
 
 
 def usage_table(usage: pd.DataFrame, method: str, report: Report) -> Table:
@@ -48,7 +55,7 @@ def usage_table(usage: pd.DataFrame, method: str, report: Report) -> Table:
                     if len(values):
                         report.result("choice_usage", task, method, f"{source}_share_{choice}", value=float(values.mean()), n=int(len(values)), x=int(steps))
     return Table(
-        f"choice_usage_{method}",
+        table_key(method),
         f"{method_label(method)}: choice usage per evaluation (% eval / % train)",
         "Task @ env steps",
         [Column(c, c, escape_latex(c), None) for c in choices],
