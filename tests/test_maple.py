@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import gymnasium as gym
 import numpy as np
 import pandas as pd
 import pytest
@@ -126,7 +127,7 @@ def test_the_affordance_score_is_one_at_a_keypoint_and_decays_with_distance():
     assert affordance_score(None, keypoints, box) == 1.0 and affordance_score(keypoints[0], None, box) == 1.0
 
 
-def _toy_ctx(tmp_path, online_steps: int, horizon: int) -> TrainContext:
+def _toy_ctx(tmp_path, online_steps: int, horizon: int, overrides: dict | None = None, wrap=lambda env: env) -> TrainContext:
     """A TrainContext on the toy task with a budget of our own (37 steps: not a multiple of anything)."""
     from harness.method_config import resolve_config
 
@@ -137,7 +138,8 @@ def _toy_ctx(tmp_path, online_steps: int, horizon: int) -> TrainContext:
     folder = RunStore(tmp_path / "results").folder(spec)
     folder.path.mkdir(parents=True)
     info = TaskInfo("toy_reach", "toy", task.stage_names, horizon, dataset.obs_dim, dataset.act_dim)
-    return TrainContext(spec, resolve_config("maple", "toy_reach", "smoke", {}), budget, info, dataset, folder, lambda: task.make_env(horizon), lambda: task.make_env(horizon), primitive_view=lambda env: toy_primitive_view(None, env))
+    config = resolve_config("maple", "toy_reach", "smoke", overrides or {})
+    return TrainContext(spec, config, budget, info, dataset, folder, lambda: wrap(task.make_env(horizon)), lambda: wrap(task.make_env(horizon)), primitive_view=lambda env: toy_primitive_view(None, env))
 
 
 def test_env_steps_are_low_level_steps_and_the_budget_cuts_a_primitive(tmp_path):
@@ -165,6 +167,32 @@ def test_the_budget_cut_is_recorded_when_it_stops_a_primitive(tmp_path):
         cuts.append(int(online["budget_cut"].iloc[-1]))
         ctx.close()
     assert any(cuts)
+
+
+class _OnePerStep(gym.Wrapper):
+    """The toy task paying exactly 1 every low-level step."""
+
+    def step(self, action):
+        obs, _, terminated, truncated, info = self.env.step(action)
+        return obs, 1.0, terminated, truncated, info
+
+
+@pytest.mark.parametrize("primitive_reward", ["last", "sum"])
+def test_a_primitives_task_reward_is_its_last_steps_or_the_sum_over_its_steps(tmp_path, primitive_reward):
+    """With 1 paid per low-level step and no affordance penalty, the online replay's rewards add up
+    to the primitives taken (last) or to the env steps spent (sum)."""
+    torch.manual_seed(0)
+    overrides = {"primitive_reward": primitive_reward, "affordance_penalty": 0.0, "offline_logs": "none"}
+    ctx = _toy_ctx(tmp_path, online_steps=37, horizon=60, overrides=overrides, wrap=_OnePerStep)
+    run = MapleRun(ctx)
+    run.train(None)
+    online = pd.read_csv(ctx.folder.csv("train")).query("phase == 'online'")
+    primitives, steps = int(online["primitives"].sum()), int(online["primitive_steps"].sum())
+    assert steps == 37 and primitives < steps
+    total = float(run.replay.reward[: run.replay.size].sum())
+    assert run.replay.size == primitives
+    assert total == pytest.approx(primitives if primitive_reward == "last" else steps)
+    ctx.close()
 
 
 def _bandit_batch(n: int, k_choice: torch.Tensor, x: torch.Tensor) -> Batch:
@@ -284,3 +312,15 @@ def test_harness_run_maple_on_lift_smoke_end_to_end_with_the_primitive_histogram
     report = build_report(ReportOptions(results=results, out=tmp_path / "report", reps=20))
     usage = report.files["tables/choice_usage_maple.md"].decode()
     assert "| Task @ env steps | " + " | ".join(PRIMITIVES) + " |" in usage and "lift @ 80 (n=1)" in usage
+
+
+@pytest.mark.parametrize(("key", "valid"), [("primitive_reward", "last, sum"), ("offline_logs", "atomic, none")])
+def test_an_unknown_choice_in_maples_config_is_one_line_naming_the_valid_ones(key, valid):
+    from harness.errors import UserError
+    from harness.method_config import resolve_config
+    from methods.maple.method_maple import check_maple_config
+
+    config = resolve_config("maple", "lift", "smoke", {})
+    check_maple_config(config)
+    with pytest.raises(UserError, match=f"unknown {key} 'bogus' \\(valid: {valid}\\)"):
+        check_maple_config(config | {key: "bogus"})

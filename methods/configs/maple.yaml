@@ -10,6 +10,7 @@ defaults:
   task_entropy_scale: 0.5      # target entropy of the primitive choice: 0.5 * log K
   affordance_penalty: 15.0     # lambda_aff (MAPLE's value), in units of the task's shaped per-step reward
   reward_scale: 1.0            # multiplies the task's shaped reward (robosuite: in [0, 1] per step)
+  primitive_reward: last       # a primitive's task reward: last (its last low-level step's, MAPLE's) or sum (over its steps)
   updates_per_env_step: 1.0    # gradient steps per low-level env step a primitive spent (sac: 1)
   random_primitives: 50        # warm-up: uniform primitives and parameters, no updates before it ends
   offline_logs: atomic         # atomic: the shared logs enter the replay as atomic primitives; none

@@ -10,6 +10,7 @@ from harness.method_config import is_number
 from harness.registry import register_method
 
 OFFLINE_LOGS = ("atomic", "none")
+PRIMITIVE_REWARDS = ("last", "sum")
 
 
 def check_maple_config(config: dict[str, Any]) -> None:
@@ -32,6 +33,8 @@ def check_maple_config(config: dict[str, Any]) -> None:
             raise UserError(f"maple: {key} must be in (0, 1], got {config[key]!r}")
     if config["offline_logs"] not in OFFLINE_LOGS:
         raise UserError(f"maple: unknown offline_logs {config['offline_logs']!r} (valid: {', '.join(OFFLINE_LOGS)})")
+    if config["primitive_reward"] not in PRIMITIVE_REWARDS:
+        raise UserError(f"maple: unknown primitive_reward {config['primitive_reward']!r} (valid: {', '.join(PRIMITIVE_REWARDS)})")
 
 
 @register_method("maple")

@@ -11,8 +11,9 @@
        budget ends. After a primitive of L steps the learner takes L * updates_per_env_step
        gradient steps (fractions carried), so compute per env step matches `sac`'s.
 
-A primitive's reward is `reward_scale * r_last - affordance_penalty * (1 - score)`: r_last is
-the task's shaped reward after the primitive's last low-level step, score its affordance
+A primitive's reward is `reward_scale * r - affordance_penalty * (1 - score)`: r is the task's
+shaped reward after the primitive's last low-level step (`primitive_reward: last`, MAPLE's) or
+the sum of its low-level steps' rewards (`sum`), score its affordance
 (methods/maple/affordance.py) at the keypoints read when it starts. Episodes end at the task's
 horizon (truncation: bootstrapped). Per evaluation, selection.csv gets the primitive usage
 histogram of the evaluation episodes (`eval_<primitive>`, fractions of the primitives chosen)
@@ -152,13 +153,14 @@ class MapleRun:
             keypoints = self.view.keypoints().get(name)
             score = affordance_score(self.library.position(name, params), keypoints, self.view.keypoint_box)
             run = self.library.start(name, params, obs, gripper)
-            start_obs, reward, steps, terminated = obs, 0.0, 0, False
+            start_obs, reward, reward_sum, steps, terminated = obs, 0.0, 0.0, 0, False
             while ctx.online_steps_left > 0:
                 action = run.next_action(obs)
                 if action is None:
                     break
                 obs, reward, terminated, truncated, info = self.env.step(action)
                 steps += 1
+                reward_sum += float(reward)
                 ep_return += float(reward)
                 success |= bool(info["success"])
                 if terminated or truncated:
@@ -168,7 +170,8 @@ class MapleRun:
             primitive_steps += steps
             # the budget cut it if, asked once more (no env step), it would still act
             cut |= ctx.online_steps_left == 0 and not done and run.next_action(obs) is not None
-            shaped = float(cfg["reward_scale"]) * float(reward) - float(cfg["affordance_penalty"]) * (1.0 - score)
+            task_reward = reward_sum if cfg["primitive_reward"] == "sum" else float(reward)
+            shaped = float(cfg["reward_scale"]) * task_reward - float(cfg["affordance_penalty"]) * (1.0 - score)
             self.replay.add(start_obs, k, params, shaped, obs, bool(terminated))
             self.primitives_done += 1
             self.train_counts[k] += 1
