@@ -8,8 +8,8 @@ defaults:
   tau: 0.005
   init_alpha: 1.0              # both temperatures start here
   task_entropy_scale: 0.5      # target entropy of the primitive choice: 0.5 * log K
-  affordance_penalty: 15.0     # lambda_aff (MAPLE's value), in units of the task's shaped per-step reward
-  reward_scale: 1.0            # multiplies the task's shaped reward (robosuite: in [0, 1] per step)
+  affordance_penalty: 15.0     # lambda_aff: MAPLE's aff_penalty_fac (scripts/train.py)
+  reward_scale: 5.0            # multiplies the task's shaped reward (robosuite: [0, 1] a step), as MAPLE's env reward_scale 5: the penalty is 3x the best step
   primitive_reward: last       # a primitive's task reward: last (its last low-level step's, MAPLE's) or sum (over its steps)
   updates_per_env_step: 1.0    # gradient steps per low-level env step a primitive spent (sac: 1)
   random_primitives: 50        # warm-up: uniform primitives and parameters, no updates before it ends
@@ -29,7 +29,9 @@ budgets:
     hidden: [128, 128]
     batch_size: 128
     random_primitives: 50
-  paper:                       # MAPLE's sizes as we recall its rlkit setup (not re-checked against its code)
+  paper:                       # MAPLE's scripts/train.py: layer_size 256, batch 1024, lr 3e-5, tau 1e-3 (its 30k warm-up steps: methods/README.md)
     hidden: [256, 256]
     batch_size: 1024
+    learning_rate: 0.00003
+    tau: 0.001
     random_primitives: 1000
