@@ -182,7 +182,7 @@ def test_a_primitives_task_reward_is_its_last_steps_or_the_sum_over_its_steps(tm
     """With 1 paid per low-level step and no affordance penalty, the online replay's rewards add up
     to the primitives taken (last) or to the env steps spent (sum)."""
     torch.manual_seed(0)
-    overrides = {"primitive_reward": primitive_reward, "affordance_penalty": 0.0, "offline_logs": "none"}
+    overrides = {"primitive_reward": primitive_reward, "affordance_penalty": 0.0, "offline_logs": "none", "reward_scale": 1.0}
     ctx = _toy_ctx(tmp_path, online_steps=37, horizon=60, overrides=overrides, wrap=_OnePerStep)
     run = MapleRun(ctx)
     run.train(None)
