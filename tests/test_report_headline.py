@@ -102,7 +102,7 @@ def test_context_line_names_the_reference_and_the_paper(tmp_path):
 COMMITTED_REPORTS = {
     "reference": {"compare_paper": True, "variants": True},
     "sim_twin": {"budget": "quick", "methods": ["bc", "dt", "e2dt"], "compare_paper": True, "expected_seeds": 3},
-    "baselines": {"methods": ["skilltree", "dt", "maple", "synther", "sac"], "expected_seeds": 3},
+    "baselines": {"methods": ["skilltree", "dt", "maple", "synther", "sac"], "variants": True, "expected_seeds": 3},
     "baselines/maple_reward_scale_1": {"variants": True, "expected_seeds": 3},
 }
 
