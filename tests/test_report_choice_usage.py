@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from harness.report.build import ReportOptions, build_report
-from harness.report.records import choice_usage, load_records
+from harness.report.records import choice_usage, load_records, read_selection
 from tests.test_report_helpers import selection_rows, write_run
 
 
@@ -36,7 +36,7 @@ def _write_two_seeds(results):
 def test_choice_usage_reads_only_complete_eval_train_pairs_in_their_logged_order(tmp_path):
     path = tmp_path / "selection.csv"
     pd.DataFrame([{"env_steps": 0, "eval_reach": 0.25, "train_reach": 0.0, "eval_atomic": 0.75, "train_atomic": 0.0, "eval_only": 1.0, "redundancy": 0.3}]).to_csv(path, index=False)
-    usage = choice_usage(path)
+    usage = choice_usage(read_selection(path))
     assert list(usage[usage["source"] == "eval"]["choice"]) == ["reach", "atomic"]
     assert set(usage["choice"]) == {"reach", "atomic"}  # eval_only has no train_ twin; redundancy is no choice
     assert dict(zip(usage[usage["source"] == "eval"]["choice"], usage[usage["source"] == "eval"]["fraction"], strict=True)) == {"reach": 0.25, "atomic": 0.75}

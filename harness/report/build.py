@@ -104,6 +104,14 @@ def main_rows(runs: pd.DataFrame, variants: bool) -> pd.DataFrame:
     return runs
 
 
+def of_main_rows(frame: pd.DataFrame, main: pd.DataFrame) -> pd.DataFrame:
+    """The rows of a per-run frame (evals, usage) whose run is in the main tables, with `method`
+    named as there (method[key=value,...] under --variants)."""
+    kept = frame[frame["run_id"].isin(set(main["run_id"]))].copy()
+    kept["method"] = kept["run_id"].map(dict(zip(main["run_id"], main["method"], strict=True)))
+    return kept
+
+
 def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskStats, opts: ReportOptions, paper: list | None) -> None:
     """Tables I and II, Table III, the ManiSkill figure, and the tasks in none of the paper's tables."""
     section = "The paper's tables"
@@ -201,17 +209,14 @@ def build_report(opts: ReportOptions) -> Report:
     budget = str(records.runs["budget"].iloc[0])
     report = Report(skipped=records.skipped + records.unfinished)
     main = main_rows(records.runs, opts.variants)
-    main_evals = records.evals[records.evals["run_id"].isin(set(main["run_id"]))].copy()
-    main_evals["method"] = main_evals["run_id"].map(dict(zip(main["run_id"], main["method"], strict=True)))
+    main_evals = of_main_rows(records.evals, main)
     scores = success_scores(main)
     stats = TaskStats(scores, opts.reps)
 
     headline_section(report, main, opts)
     paper_tables(report, main, scores, stats, opts, paper)
     rliable_and_curves(report, main, main_evals, scores, stats, opts)
-    main_usage = records.usage[records.usage["run_id"].isin(set(main["run_id"]))].copy()
-    main_usage["method"] = main_usage["run_id"].map(dict(zip(main["run_id"], main["method"], strict=True)))
-    choice_usage_section(report, main_usage)
+    choice_usage_section(report, of_main_rows(records.usage, main))
     sensitivity_section(report, records, opts)
 
     report.files["results.csv"] = results_csv(report.rows)

@@ -38,7 +38,8 @@ from harness.store import DONE, RunFolder, RunStore
 
 RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants"]
 EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once"]
-USAGE_COLUMNS = ["run_id", "task", "method", "variant", "seed", "env_steps", "source", "choice", "fraction"]
+CHOICE_COLUMNS = ["env_steps", "source", "choice", "fraction"]  # one run's usage rows (choice_usage)
+USAGE_COLUMNS = ["run_id", "task", "method", "variant", "seed", *CHOICE_COLUMNS]
 USAGE_SOURCES = ("eval", "train")
 
 
@@ -59,11 +60,17 @@ class Records:
         return Records(runs, evals, {k: v for k, v in self.configs.items() if k in kept}, list(self.skipped), list(self.unfinished), usage)
 
 
-def selection_diagnostics(path: Path) -> tuple[float, float, int]:
-    """(mean redundancy, mean diversity, rows used) over a selection.csv's online refresh rows."""
+def read_selection(path: Path) -> pd.DataFrame:
+    """A run's selection.csv, read once for every frame built from it (empty when there is none)."""
     if not path.exists() or path.stat().st_size == 0:
+        return pd.DataFrame()
+    return pd.read_csv(path)
+
+
+def selection_diagnostics(frame: pd.DataFrame) -> tuple[float, float, int]:
+    """(mean redundancy, mean diversity, rows used) over a selection.csv's online refresh rows."""
+    if frame.empty:
         return float("nan"), float("nan"), 0
-    frame = pd.read_csv(path)
     if "phase" in frame.columns:
         rows = frame[frame["phase"].astype(str) == "online"]
     elif "env_steps" in frame.columns:
@@ -78,15 +85,12 @@ def selection_diagnostics(path: Path) -> tuple[float, float, int]:
     return values[0], values[1], used
 
 
-def choice_usage(path: Path) -> pd.DataFrame:
+def choice_usage(frame: pd.DataFrame) -> pd.DataFrame:
     """selection.csv's `eval_<choice>` / `train_<choice>` pairs in long form: env_steps, source,
     choice, fraction (empty when the file has no such pair or no env_steps column)."""
-    if not path.exists() or path.stat().st_size == 0:
-        return pd.DataFrame(columns=["env_steps", "source", "choice", "fraction"])
-    frame = pd.read_csv(path)
     choices = [c.removeprefix("eval_") for c in frame.columns if c.startswith("eval_") and f"train_{c.removeprefix('eval_')}" in frame.columns]
     if not choices or "env_steps" not in frame.columns:
-        return pd.DataFrame(columns=["env_steps", "source", "choice", "fraction"])
+        return pd.DataFrame(columns=CHOICE_COLUMNS)
     parts = []
     for source in USAGE_SOURCES:
         wide = frame[["env_steps"] + [f"{source}_{c}" for c in choices]].rename(columns={f"{source}_{c}": c for c in choices})
@@ -97,10 +101,10 @@ def choice_usage(path: Path) -> pd.DataFrame:
     usage["env_steps"] = pd.to_numeric(usage["env_steps"], errors="coerce")
     usage["fraction"] = pd.to_numeric(usage["fraction"], errors="coerce")
     usage = usage.dropna(subset=["env_steps", "fraction"]).astype({"env_steps": np.int64})
-    return usage[["env_steps", "source", "choice", "fraction"]]
+    return usage[CHOICE_COLUMNS]
 
 
-def _load_one(folder: RunFolder) -> tuple[dict[str, Any], pd.DataFrame, dict[str, Any]]:
+def _load_one(folder: RunFolder, selection: pd.DataFrame) -> tuple[dict[str, Any], pd.DataFrame, dict[str, Any]]:
     spec = folder.read_json(folder.spec_file)
     summary = folder.read_json(folder.summary_file)
     for name, data in (("spec.json", spec), ("summary.json", summary)):
@@ -113,7 +117,7 @@ def _load_one(folder: RunFolder) -> tuple[dict[str, Any], pd.DataFrame, dict[str
     overrides = dict(spec.get("overrides") or {})
     run_id = str(spec.get("run_id") or folder.path.name)
     variant = run_id.split("/")[3] if run_id.count("/") == 4 else ("default" if not overrides else "set")
-    redundancy, diversity, rows = selection_diagnostics(folder.csv("selection"))
+    redundancy, diversity, rows = selection_diagnostics(selection)
     run = {
         "run_id": run_id,
         "budget": str(spec["budget"]),
@@ -141,8 +145,8 @@ def _load_one(folder: RunFolder) -> tuple[dict[str, Any], pd.DataFrame, dict[str
     return run, evals[EVAL_COLUMNS], config
 
 
-def _load_usage(folder: RunFolder, run: dict[str, Any]) -> pd.DataFrame:
-    usage = choice_usage(folder.csv("selection"))
+def _load_usage(selection: pd.DataFrame, run: dict[str, Any]) -> pd.DataFrame:
+    usage = choice_usage(selection)
     for key in ("run_id", "task", "method", "variant", "seed"):
         usage[key] = run[key]
     return usage[USAGE_COLUMNS]
@@ -166,8 +170,9 @@ def load_records(results: Path) -> Records:
             unfinished.append(f"{folder.path.relative_to(results)}: {unfinished_reason(folder, state)}")
             continue
         try:
-            run, run_evals, config = _load_one(folder)
-            usage = _load_usage(folder, run)
+            selection = read_selection(folder.csv("selection"))
+            run, run_evals, config = _load_one(folder, selection)
+            usage = _load_usage(selection, run)
         except (ValueError, KeyError, TypeError, pd.errors.ParserError) as exc:
             skipped.append(f"{folder.path.relative_to(results)}: {exc}")
             continue
