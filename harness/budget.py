@@ -11,6 +11,7 @@ import yaml
 from harness.errors import UserError, unknown_choice
 
 QUALITY_LEVELS = ("expert", "noisy", "perturbed", "early_stop", "random")
+SUCCESS_CREDITS = ("none", "remaining")  # the reward of a step that ends an episode on success (harness/episode_end.py)
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,8 @@ class Budget:
     eval_episodes: int
     eval_seed_base: int = 100_000
     horizon: int | dict[str, int] | None = None
+    end_on_success: bool = False  # the episode also ends at its first success (harness/episode_end.py)
+    success_credit: str = "none"  # none | remaining: the success step also earns max_step_reward * (horizon - t)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def horizon_for(self, task_name: str, task_default: int) -> int:
@@ -46,6 +49,14 @@ class Budget:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    def with_fields(self, **changes: Any) -> Budget:
+        """This profile with some fields changed, checked as budgets.yaml's profiles are
+        (UserError): a budget built in code, for tests and benchmarks. It keeps the profile's
+        name (run ids depend on spec and overrides only), so it is not a new protocol: the
+        profiles in budgets.yaml are."""
+        raw = {k: v for k, v in self.to_dict().items() if k not in ("name", "extra")} | changes
+        return _check(self.name, raw)
 
 
 def _check(name: str, raw: dict[str, Any]) -> Budget:
@@ -68,11 +79,19 @@ def _check(name: str, raw: dict[str, Any]) -> Budget:
     total = sum(budget.dataset_mix.values())
     if abs(total - 1.0) > 1e-6:
         raise UserError(f"budget {name!r}: dataset_mix fractions sum to {total}, expected 1")
+    if not isinstance(budget.end_on_success, bool):
+        raise UserError(f"budget {name!r}: end_on_success {budget.end_on_success!r} is not a bool (valid: true, false)")
+    if budget.success_credit not in SUCCESS_CREDITS:
+        raise UserError(f"budget {name!r}: unknown success_credit {budget.success_credit!r} (valid: {', '.join(SUCCESS_CREDITS)})")
+    if budget.success_credit != "none" and not budget.end_on_success:
+        raise UserError(f"budget {name!r}: success_credit {budget.success_credit!r} needs end_on_success: true (valid with end_on_success false: none)")
     return budget
 
 
-def load_budgets() -> dict[str, Budget]:
-    text = resources.files("harness").joinpath("budgets.yaml").read_text()
+def load_budgets(text: str | None = None) -> dict[str, Budget]:
+    """The profiles of harness/budgets.yaml (or of the YAML `text`, e.g. a test's), each checked."""
+    if text is None:
+        text = resources.files("harness").joinpath("budgets.yaml").read_text()
     raw = yaml.safe_load(text)
     return {name: _check(name, fields) for name, fields in raw.items()}
 

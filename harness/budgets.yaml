@@ -11,10 +11,19 @@
 #   eval_episodes     evaluation episodes, reset with the fixed seeds eval_seed_base + i
 #   horizon           null: the task's own horizon; an int: that horizon for every task;
 #                     a mapping task -> int
+#   end_on_success    false (default): episodes run to the horizon; true: an episode also ends
+#                     (terminated) at its first step with info["success"], in the training env,
+#                     in evaluation, and in the offline logs a run loads (cut after their first
+#                     success; the cached files stay whole; harness/episode_end.py)
+#   success_credit    none (default) | remaining: with end_on_success, the step that ends an
+#                     episode on success also earns the task's max_step_reward * (horizon - t),
+#                     t the steps done including it (an absorbing success state to the horizon)
+#                     remaining needs end_on_success: true and a task with a max_step_reward
 #
 # smoke: for tests, seconds a run. quick: minutes on a 2-core laptop. medium: ~10 min a run,
 # the committed reference benchmark. paper: the full protocol
 # (numbers the paper does not state are our choices; each is explained in README.md).
+# Every profile keeps end_on_success false for now: its default is to be chosen by measurement.
 
 smoke:
   dataset_episodes: 4
@@ -26,6 +35,8 @@ smoke:
   eval_episodes: 2
   eval_seed_base: 100000
   horizon: 40
+  end_on_success: false
+  success_credit: none
 
 quick:
   dataset_episodes: 40
@@ -37,6 +48,8 @@ quick:
   eval_episodes: 10
   eval_seed_base: 100000
   horizon: null
+  end_on_success: false
+  success_credit: none
 
 # medium: the reference benchmark's profile (reports/reference/): about 10 minutes a run on one
 # idle core of this project's 2-core machine, sized so that DT neither fails nor saturates on
@@ -51,6 +64,8 @@ medium:
   eval_episodes: 20
   eval_seed_base: 100000
   horizon: null
+  end_on_success: false
+  success_credit: none
 
 paper:
   dataset_episodes: 500
@@ -62,3 +77,5 @@ paper:
   eval_episodes: 50
   eval_seed_base: 100000
   horizon: null
+  end_on_success: false
+  success_credit: none

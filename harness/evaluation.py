@@ -3,6 +3,12 @@
 Per episode: success_once (info["success"] at any step), success_at_end (at the last step),
 return, length, and the highest stage reached. The headline number of a run is the final
 evaluation's success_once rate.
+
+The episode end is the protocol's (harness/episode_end.py): the env's own termination or
+truncation, and with the budget's `end_on_success` also the first success step, which the
+evaluator applies itself (the env is not stepped after it; its reward gets the budget's
+success credit). success_once is the same either way (it is decided by the first success);
+success_at_end then equals success_once, and return and length are those of the shorter episode.
 """
 
 from __future__ import annotations
@@ -12,7 +18,10 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 
+from harness.episode_end import EpisodeEnd
 from harness.run_profile import section
+
+HORIZON_ONLY = EpisodeEnd()  # the task contract's episode end: the env's termination or truncation
 
 
 class Policy(Protocol):
@@ -29,7 +38,7 @@ class Policy(Protocol):
     def act(self, obs: np.ndarray) -> np.ndarray: ...
 
 
-def run_episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, float]:
+def run_episode(env: gym.Env, policy: Policy, seed: int, episode_end: EpisodeEnd = HORIZON_ONLY) -> dict[str, float]:
     with section("eval_env"):
         obs, info = env.reset(seed=seed)
     policy.reset()
@@ -43,6 +52,8 @@ def run_episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, float]:
             action = np.clip(np.asarray(policy.act(obs), dtype=np.float32), -1.0, 1.0)
         with section("eval_env"):
             obs, reward, terminated, truncated, info = env.step(action)
+        if episode_end.ends(info["success"]):
+            reward, terminated = float(reward) + episode_end.credit(length + 1), True
         if hasattr(policy, "observe"):
             policy.observe(float(reward))
         total += float(reward)
@@ -55,9 +66,9 @@ def run_episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, float]:
     return {"success_once": float(success_once), "success_at_end": float(success), "return": total, "length": float(length), "max_stage": float(max_stage)}
 
 
-def evaluate(env: gym.Env, policy: Policy, seeds: list[int]) -> dict[str, float]:
+def evaluate(env: gym.Env, policy: Policy, seeds: list[int], episode_end: EpisodeEnd = HORIZON_ONLY) -> dict[str, float]:
     """Mean of each metric over the episodes reset with `seeds` (plus return_std)."""
-    return summarise_episodes([run_episode(env, policy, s) for s in seeds])
+    return summarise_episodes([run_episode(env, policy, s, episode_end) for s in seeds])
 
 
 def summarise_episodes(episodes: list[dict[str, float]]) -> dict[str, float]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from harness.budget import get_budget
+from harness.episode_end import check_episode_end
 from harness.errors import UserError, UserErrors
 from harness.method_config import parse_overrides, resolve_config
 from harness.registry import get_method, get_task, task_name_for_obs_mode, task_names
@@ -45,6 +46,7 @@ def expand_jobs(methods: str, tasks: str, seeds: str, budget: str, overrides: li
 def check_job_config(method: str, task: str, budget: str, overrides: tuple) -> None:
     get_method(method).check_config(resolve_config(method, task, budget, overrides))
     check_task_views(method, task)
+    check_episode_end(get_budget(budget), get_task(task))  # e.g. success_credit remaining on a task without max_step_reward
 
 
 def check_task_views(method: str, task: str) -> None:

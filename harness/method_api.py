@@ -31,6 +31,7 @@ import numpy as np
 from harness.budget import Budget
 from harness.csv_log import CsvLog
 from harness.dataset import OfflineDataset
+from harness.episode_end import EpisodeEnd
 from harness.evaluation import Policy
 from harness.primitive_view import PrimitiveView
 from harness.rng_state import capture_rng_state, restore_rng_state
@@ -56,28 +57,46 @@ class TaskInfo:
     obs_dim: int
     act_dim: int
     image_shape: tuple[int, int, int] | None = None  # image observations: (C, H, W), the tail of the flat vector
+    max_step_reward: float | None = None  # the task's per-step reward bound (Task.max_step_reward), None: unknown
+
+    @property
+    def max_return(self) -> float | None:
+        """The largest return an episode of `horizon` steps can attain, or None where unknown."""
+        return None if self.max_step_reward is None else float(self.max_step_reward) * self.horizon
 
 
 class CountingEnv(gym.Wrapper):
-    """The training env: counts online env steps, enforces the budget, seeds resets."""
+    """The training env: counts online env steps, enforces the budget, seeds resets, and ends
+    episodes as the protocol does (harness/episode_end.py): with the budget's `end_on_success`,
+    the first step with info["success"] returns terminated=True (its reward with the budget's
+    success credit), and a step after it before reset() raises RuntimeError."""
 
     def __init__(self, env: gym.Env, ctx: TrainContext) -> None:
         super().__init__(env)
         self._ctx = ctx
+        self._episode_steps = 0  # steps of the current episode (the success credit's t)
+        self._ended_on_success = False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         if seed is None:
             seed = TRAIN_RESET_SEED_BASE * (self._ctx.spec.seed + 1) + self._ctx.train_episodes
             self._ctx.train_episodes += 1
+        self._episode_steps, self._ended_on_success = 0, False
         with section("online_env"):
             return self.env.reset(seed=seed, options=options)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        if self._ended_on_success:
+            raise RuntimeError("the episode ended at its first success (budget end_on_success): reset() the env before the next step")
         if self._ctx.env_steps >= self._ctx.budget.online_steps:
             raise BudgetExhausted(f"online env-step budget {self._ctx.budget.online_steps} is spent")
         self._ctx.env_steps += 1
+        self._episode_steps += 1
         with section("online_env"):
             obs, reward, terminated, truncated, info = self.env.step(action)
+        end = self._ctx.episode_end
+        if end.ends(info["success"]):
+            reward, terminated, self._ended_on_success = float(reward) + end.credit(self._episode_steps), True, True
         self._ctx.on_env_step()
         return obs, reward, terminated, truncated, info
 
@@ -109,8 +128,10 @@ class TrainContext:
         self.folder = folder
         self.device = device
         self._env_factory = env_factory
+        # the budget's episode end, the same in the training env and in both evaluators
+        self.episode_end = EpisodeEnd.from_budget(budget, task_info.horizon, task_info.max_step_reward)
         # batched policies are evaluated over eval_vector_factory(num_envs), others one by one
-        self._evaluator = Evaluator(eval_env_factory, eval_vector_factory, eval_workers)
+        self._evaluator = Evaluator(eval_env_factory, eval_vector_factory, eval_workers, self.episode_end)
         self._on_progress = on_progress
         self._goal_view = goal_view
         self._primitive_view = primitive_view

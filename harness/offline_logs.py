@@ -1,5 +1,9 @@
 """The shared offline logs: made once per (task, budget dataset settings, dataset seed) by the
-task's scripted expert under the budget's quality mix, cached, and reused by every method."""
+task's scripted expert under the budget's quality mix, cached, and reused by every method.
+
+They are recorded to the horizon whatever the budget's `end_on_success` (not part of LogsSpec
+nor of the file name): one cached file serves both settings, and a run with `end_on_success`
+cuts the trajectories it loads after their first success (harness/episode_end.py)."""
 
 from __future__ import annotations
 

@@ -24,6 +24,7 @@ from harness.dataset import OfflineDataset
 from harness.determinism import apply_determinism, resolve_deterministic
 from harness.device_options import DEVICES, DeviceOptions
 from harness.device_segments import check_resume, new_segment, recorded_segments
+from harness.episode_end import EpisodeEnd, check_episode_end, end_trajectories
 from harness.errors import UserError
 from harness.git_info import harness_commit
 from harness.jobs import check_task_views
@@ -91,15 +92,22 @@ def _variants(path: Path) -> dict[str, Any]:
 
 def load_run_dataset(task: Task, budget: Budget, data_dir: Path | None, dataset_path: Path | None) -> OfflineDataset:
     """The run's offline logs: the user's file (checked against the task's spaces), or the
-    task's shared logs for this budget, made first if they are not cached yet."""
+    task's shared logs for this budget, made first if they are not cached yet; under the
+    budget's episode end (with `end_on_success`, each trajectory cut after its first success,
+    with the success credit: harness/episode_end.py). The files on disk are recorded to the
+    horizon and shared by runs with and without `end_on_success`; only what the run loads is cut."""
+    check_episode_end(budget, task)
+    horizon = budget.horizon_for(task.name, task.default_horizon)
     if dataset_path is None:
-        return load_or_make_logs(task, LogsSpec.from_budget(task, budget), data_dir or default_data_dir())
-    probe = task.make_env(budget.horizon_for(task.name, task.default_horizon))
-    try:
-        obs_keys = list(getattr(probe.unwrapped, "obs_keys", ())) or None
-        return load_user_logs(dataset_path, probe.observation_space.shape[0], probe.action_space.shape[0], obs_keys)
-    finally:
-        probe.close()
+        dataset = load_or_make_logs(task, LogsSpec.from_budget(task, budget), data_dir or default_data_dir())
+    else:
+        probe = task.make_env(horizon)
+        try:
+            obs_keys = list(getattr(probe.unwrapped, "obs_keys", ())) or None
+            dataset = load_user_logs(dataset_path, probe.observation_space.shape[0], probe.action_space.shape[0], obs_keys)
+        finally:
+            probe.close()
+    return end_trajectories(dataset, EpisodeEnd.from_budget(budget, horizon, task.max_step_reward))
 
 
 def preflight(specs: list[RunSpec], data_dir: Path | None = None, dataset_path: Path | None = None) -> None:
@@ -176,7 +184,7 @@ def _run_one(
     horizon = budget.horizon_for(task.name, task.default_horizon)
     with section("offline_logs"):
         dataset = load_run_dataset(task, budget, data_dir, dataset_path)
-    task_info = TaskInfo(task.name, task.suite, tuple(task.stage_names), horizon, dataset.obs_dim, dataset.act_dim, task.image_shape)
+    task_info = TaskInfo(task.name, task.suite, tuple(task.stage_names), horizon, dataset.obs_dim, dataset.act_dim, task.image_shape, task.max_step_reward)
 
     # --- the run: the state read before (to skip a finished run without loading its dataset) is
     # only a hint; the lock is taken first and the state read again under it, so a process that
@@ -238,6 +246,7 @@ def _resolve_run(spec: RunSpec, device: str) -> tuple[type, Task, Budget, dict[s
     config = resolve_config(spec.method, spec.task, spec.budget, spec.overrides)
     method_cls.check_config(config)
     check_task_views(spec.method, spec.task)
+    check_episode_end(budget, task)
     return method_cls, task, budget, config, resolve_device(device)
 
 

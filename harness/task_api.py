@@ -10,7 +10,8 @@ A task is registered with `@register_task(name)` on a `Task` subclass. Its envir
 - seeded `reset(seed=...)`: the same seed gives the same initial state and observation;
 - `truncated=True` at the horizon given to `make_env`; `terminated` is False unless the
   task has a real terminal state (success does not end an episode: the protocol measures
-  both `success_once` and `success_at_end`);
+  both `success_once` and `success_at_end`; a budget with `end_on_success` ends episodes at
+  their first success in the harness, around the task's env: harness/episode_end.py);
 - `env.unwrapped.get_state() -> np.ndarray`: the flattened simulator state (stored as
   `states` in the offline logs, as robomimic does).
 """
@@ -59,6 +60,10 @@ class Task(abc.ABC):
     # alters the rollouts (or what a log file holds), it joins the logs' file name, so caches made
     # before are made again instead of reused. 0 keeps the names the logs had before it existed.
     logs_version: int = 0
+    # The largest reward one env step can return (the task's reward bound), or None where the task
+    # does not know one. The harness offers `max_step_reward · horizon` to methods as the largest
+    # return an episode can attain (TaskInfo.max_return): e.g. the DT caps its rollout target there.
+    max_step_reward: float | None = None
 
     @abc.abstractmethod
     def make_env(self, horizon: int, **options: Any) -> gym.Env:
@@ -73,7 +78,8 @@ class Task(abc.ABC):
         None (the default): the harness then builds gymnasium's Sync/AsyncVectorEnv over
         `make_env`. Each sub-env must follow the env contract above, reset with its own seed from
         `reset(seed=[...])`, report `info["success"]`/`info["stage"]` per sub-env and end each
-        episode at its own horizon (harness/vector_evaluation.py)."""
+        episode at its own horizon (harness/vector_evaluation.py; the evaluator itself ends an
+        episode at its first success when the budget has `end_on_success`)."""
         return None
 
     def env_args(self, horizon: int) -> dict[str, Any]:

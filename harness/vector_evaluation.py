@@ -9,6 +9,15 @@ sub-env afterwards (gymnasium's default NEXT_STEP autoreset resets it on the nex
 resets at once and puts the last step in `final_info`, which is read instead) never reaches the
 metrics. Sub-envs without an episode in the last wave are stepped with zero actions and ignored.
 
+The protocol's episode end at the first success (budget `end_on_success`, harness/episode_end.py)
+is applied here, by the evaluator, not by wrapping the sub-envs: an episode's row ends at its
+first success step (with the success credit on that step's reward) exactly as it ends at the
+sub-env's own termination, so it holds for every vector alike, a task's own
+(`Task.make_vector_env`, e.g. one GPU batch that cannot be wrapped per sub-env) included, and
+the one-by-one evaluator applies the same rule in the same place (harness/evaluation.py). The
+sub-env of a row ended so is, like any finished row's, stepped with zero actions until the wave
+ends and never read again; the policy is not asked to act for it.
+
 A policy joins in by defining `start_episodes(n) -> EpisodeBatch`: an object holding the state of
 n fresh episodes (a DT's context and return-to-go per episode), with `act(obs, rows)` for the
 observations of the episodes still running (`rows`, indices into 0..n-1, in increasing order)
@@ -34,7 +43,8 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
-from harness.evaluation import Policy, evaluate, summarise_episodes
+from harness.episode_end import EpisodeEnd
+from harness.evaluation import HORIZON_ONLY, Policy, evaluate, summarise_episodes
 from harness.run_profile import active, section
 
 SYNC_WIDTH_CAP = 10  # sub-envs of one vector: 10 robosuite envs are ~1.3 GB
@@ -102,7 +112,7 @@ def _step_info(infos: dict[str, Any], key: str, done: np.ndarray) -> np.ndarray:
     return values
 
 
-def run_wave(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int], timings: EvalTimings) -> list[dict[str, float]]:
+def run_wave(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int], timings: EvalTimings, episode_end: EpisodeEnd = HORIZON_ONLY) -> list[dict[str, float]]:
     """One wave: len(seeds) <= venv.num_envs episodes in lock-step; their metrics in seed order."""
     width, n = venv.num_envs, len(seeds)
     t = time.perf_counter()
@@ -131,6 +141,10 @@ def run_wave(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int], 
         done = _numpy(terminated).astype(bool) | _numpy(truncated).astype(bool)
         step_success = _step_info(infos, "success", done).astype(bool)
         step_stage = _step_info(infos, "stage", done).astype(np.int64)
+        if episode_end.end_on_success:  # the rows (= sub-envs 0..n-1) whose episode ends at this success
+            ends = rows[episode_end.ends(step_success[rows])]
+            reward[ends] += episode_end.credit(length[ends] + 1)
+            done[ends] = True
         if observe is not None:
             observe(reward[rows], rows)
         total[rows] += reward[rows]
@@ -143,17 +157,17 @@ def run_wave(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int], 
     return [{"success_once": float(success_once[i]), "success_at_end": float(success[i]), "return": float(total[i]), "length": float(length[i]), "max_stage": float(max_stage[i])} for i in range(n)]
 
 
-def run_episodes_batched(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int]) -> tuple[list[dict[str, float]], EvalTimings]:
+def run_episodes_batched(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int], episode_end: EpisodeEnd = HORIZON_ONLY) -> tuple[list[dict[str, float]], EvalTimings]:
     timings = EvalTimings()
     episodes: list[dict[str, float]] = []
     for start in range(0, len(seeds), venv.num_envs):
-        episodes += run_wave(venv, policy, list(seeds[start : start + venv.num_envs]), timings)
+        episodes += run_wave(venv, policy, list(seeds[start : start + venv.num_envs]), timings, episode_end)
     return episodes, timings
 
 
-def evaluate_batched(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int]) -> tuple[dict[str, float], EvalTimings]:
+def evaluate_batched(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int], episode_end: EpisodeEnd = HORIZON_ONLY) -> tuple[dict[str, float], EvalTimings]:
     """The metrics of harness.evaluation.evaluate, computed over the vector; and the time split."""
-    episodes, timings = run_episodes_batched(venv, policy, seeds)
+    episodes, timings = run_episodes_batched(venv, policy, seeds, episode_end)
     profile = active()
     if profile is not None:
         profile.add("eval_env", timings.env_s, timings.vector_steps)
@@ -181,9 +195,11 @@ def make_eval_vector_env(task: Any, horizon: int, num_envs: int, workers: int, *
 
 class Evaluator:
     """The evaluation envs of one run, made on first use and kept: a vector for batched policies
-    (`vector_factory(num_envs)`), a single env for the others (`env_factory()`)."""
+    (`vector_factory(num_envs)`), a single env for the others (`env_factory()`); both evaluators
+    end episodes by the run's `episode_end`."""
 
-    def __init__(self, env_factory: Callable[[], gym.Env], vector_factory: Callable[[int], gym.vector.VectorEnv] | None = None, workers: int = 1) -> None:
+    def __init__(self, env_factory: Callable[[], gym.Env], vector_factory: Callable[[int], gym.vector.VectorEnv] | None = None, workers: int = 1, episode_end: EpisodeEnd = HORIZON_ONLY) -> None:
+        self.episode_end = episode_end
         self.env_factory = env_factory
         self.vector_factory = vector_factory
         self.workers = max(1, int(workers))
@@ -196,13 +212,13 @@ class Evaluator:
             if self.venv is None:
                 with section("eval_other"):
                     self.venv = self.vector_factory(eval_width(len(seeds)))
-            metrics, self.last_timings = evaluate_batched(self.venv, policy, seeds)  # type: ignore[arg-type]
+            metrics, self.last_timings = evaluate_batched(self.venv, policy, seeds, self.episode_end)  # type: ignore[arg-type]
             return metrics
         if self.env is None:
             with section("eval_other"):
                 self.env = self.env_factory()
         self.last_timings = None
-        return evaluate(self.env, policy, seeds)
+        return evaluate(self.env, policy, seeds, self.episode_end)
 
     def close(self) -> None:
         for env in (self.venv, self.env):
