@@ -8,8 +8,9 @@ expert_success        `bench expert`: a task's scripted expert, success rate and
 maniskill_throughput  `bench maniskill_throughput`: ManiSkill env steps/s, harness adapter vs raw
 goal_agreement        `bench goal_agreement`: HER's goal reward vs robosuite's success check
 bench_synther         `bench synther`: one SynthER retrain + refill cycle, its cost and fidelity
+exploration_gap       `bench exploration`: the DT's first rollouts per exploration candidate vs its step-0 evaluation
 
 benchmarks/ may import harness, methods and tasks; nothing under methods/ or tasks/ imports it.
 """
 
-from benchmarks import bench_dpp, bench_encoder, bench_eval, bench_sampler, bench_synther, expert_success, goal_agreement, maniskill_throughput  # noqa: F401
+from benchmarks import bench_dpp, bench_encoder, bench_eval, bench_sampler, bench_synther, expert_success, exploration_gap, goal_agreement, maniskill_throughput  # noqa: F401

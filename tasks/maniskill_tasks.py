@@ -36,6 +36,7 @@ class ManiSkillTask(Task):
     """A ManiSkill environment id, its controller, stage function and scripted expert."""
 
     suite = "maniskill"
+    max_step_reward = 1.0  # ManiSkill 3's default reward_mode, normalized_dense: each step's reward in [0, 1]
     env_id: str = ""
     control_mode: str = "pd_ee_delta_pose"
     obs_mode: str = "state"

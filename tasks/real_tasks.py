@@ -23,6 +23,7 @@ REAL_IMAGE_SHAPE = (3, 128, 128)  # the paper's 128 x 128 image observations
 
 class MyCobotTask(Task):
     suite = "real"
+    max_step_reward = 1.0  # as the twins: 1 on success, else stage / number of stages (mycobot_env.py)
     logic_name: str = ""  # the section under `tasks:` in the config
     logic_class: str = ""  # the class in tasks.mycobot_logic
 

@@ -29,6 +29,9 @@ class RobosuiteTask(Task):
     # (tasks/README.md, "Replay"); logs made before replay with drift and are made again
     logs_version = 1
     env_name: str = ""
+    # robosuite's shaped rewards are normalised so that one step earns at most reward_scale (1.0,
+    # robosuite's default, which the adapter keeps): the success step's reward
+    max_step_reward = 1.0
     stage_fn: Callable[[Any], int] = staticmethod(stages.lift_stage)
 
     def check_available(self) -> None:

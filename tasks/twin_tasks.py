@@ -22,6 +22,7 @@ class TwinTask(Task):
     """A sim twin: its env class and expert class in tasks.twin_env / tasks.experts.twin_target_grasp."""
 
     suite = "sim_twin"
+    max_step_reward = 1.0  # the twins' reward: 1 on success, else stage / number of stages (twin_env.py)
     env_class = ""
     expert_class = ""
 

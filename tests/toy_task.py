@@ -67,6 +67,7 @@ class PointReachExpert:
 class ToyReachTask(Task):
     name = "toy_reach"
     suite = "toy"
+    max_step_reward = 0.0  # the reward is minus the distance to the goal
     paper_name = "Toy"
     stage_names = ("far", "near", "at goal")
     default_horizon = 30

@@ -28,7 +28,18 @@ defaults:
   # --- returns
   rtg_scale: 100.0             # return-to-go is divided by this before embedding
   eval_target_mult: 1.0        # evaluation conditions on G* + (m-1)|G*|, G* the best offline episode return
-  rollout_target_mult: 1.5     # online exploration rollouts condition on a higher target (ODT: 2x)
+  rollout_target_mult: 1.0     # online rollouts condition on G* too (ODT: 2x); both targets are capped at the task's max return
+  # --- online exploration (methods/dt/exploration.py; the defaults are measured, methods/README.md)
+  rollout_noise: added         # added: a = clip(μ + σ·ε); policy: sample the action head's own σ (before these settings)
+  rollout_noise_std: 0.0       # σ on every action dimension (0: deterministic rollouts)
+  rollout_noise_std_per_dim: null  # or one σ per action dimension, e.g. 0 on the gripper
+  rollout_noise_correlation: 0.0   # AR(1) coefficient ρ of the noise over an episode's steps
+  rollout_noise_episodes: 1.0  # share of rollout episodes that get noise
+  # --- online optimisation
+  online_lr: null              # learning rate of the online updates (null: the pretraining schedule goes on)
+  online_lr_decay: none        # none, linear, cosine: over the planned online updates, to 0 at the end
+  ema_decay: 0.0               # > 0: evaluate an exponential moving average of the weights (updated every update)
+  online_batch_share: 0.0      # share of each online batch drawn uniformly from online episodes (RLPD); 0: off
   # --- replay and online finetuning
   buffer_capacity: 1000        # trajectories, FIFO; offline logs above this keep their best-return episodes
   updates_per_env_step: 1.0    # gradient updates after each rollout episode = round(its length · this)

@@ -24,15 +24,16 @@ import torch
 
 if TYPE_CHECKING:
     from methods.dt.learner import DTLearner
+    from methods.dt.model import DecisionTransformer
 
 ROW_BY_ROW_STEPS = 3  # context lengths 1..3: one forward per episode (the one-by-one kernels)
 
 
 class DTEpisodes:
-    def __init__(self, learner: DTLearner, target: float, horizon: int, n: int, stochastic: bool = False, owner: object | None = None) -> None:
+    def __init__(self, learner: DTLearner, target: float, horizon: int, n: int, owner: object | None = None, model: DecisionTransformer | None = None) -> None:
         self.learner = learner
         self.owner = owner  # the DTPolicy that started these episodes: counts the rewards fed back
-        self.stochastic = stochastic
+        self.model = model  # None: the learner's own weights
         self.H = learner.shape.context
         length = int(horizon) + 1
         self.states = np.zeros((n, length, learner.shape.obs_dim), dtype=np.float32)
@@ -70,18 +71,17 @@ class DTEpisodes:
         states = torch.as_tensor(self.states[rows, lo : i + 1], device=dev)
         actions = torch.as_tensor(self.actions[rows, lo : i + 1], device=dev)
         steps = torch.arange(t - (i - lo), t + 1, device=dev)[None].expand(len(rows), -1)
-        model = self.learner.model
+        model = self.learner.model if self.model is None else self.model
         model.eval()
         if i + 1 - lo <= ROW_BY_ROW_STEPS:
             # each episode's inputs in their own memory, as one episode's are: torch's CPU kernels
             # for calls this small give other bits on a row that is not 64-byte aligned
             outs = [model(*(x[j : j + 1].clone() for x in (rtg, states, actions)), steps[j : j + 1]) for j in range(len(rows))]
-            mu, log_std = torch.cat([o.mu[:, -1] for o in outs]), torch.cat([o.log_std[:, -1] for o in outs])
+            mu = torch.cat([o.mu[:, -1] for o in outs])
         else:
             out = model(rtg, states, actions, steps)
-            mu, log_std = out.mu[:, -1], out.log_std[:, -1]
-        a = mu + log_std.exp() * torch.randn_like(mu) if self.stochastic else mu
-        action = a.clamp(-1.0, 1.0).cpu().numpy().astype(np.float32)
+            mu = out.mu[:, -1]
+        action = mu.clamp(-1.0, 1.0).cpu().numpy().astype(np.float32)
         self.actions[rows, i] = action
         self.t[rows] += 1
         return action

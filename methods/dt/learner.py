@@ -92,7 +92,14 @@ class DTLearner:
         logp = gaussian_log_prob(x.actions, out.mu, out.log_std)
         return -(logp * x.mask).sum(1)
 
-    def update(self, x: TorchWindows, weights: np.ndarray) -> UpdateStats:
+    def set_learning_rate(self, lr: float) -> None:
+        """Set the optimiser's learning rate for the next update (the online phase's own schedule,
+        methods/dt/training.py); call `update(..., step_scheduler=False)` then, so the pretraining
+        schedule does not overwrite it."""
+        for group in self.optimizer.param_groups:
+            group["lr"] = float(lr)
+
+    def update(self, x: TorchWindows, weights: np.ndarray, step_scheduler: bool = True) -> UpdateStats:
         """One gradient step on the ω-weighted DT loss (weights are renormalised to sum to 1)."""
         w = torch.as_tensor(np.asarray(weights, dtype=np.float64) / float(np.sum(weights)), dtype=torch.float32, device=self.device)
         self.model.train()
@@ -111,7 +118,8 @@ class DTLearner:
         if self.grad_clip > 0:
             torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.grad_clip)
         self.optimizer.step()
-        self.scheduler.step()
+        if step_scheduler:
+            self.scheduler.step()
         valid = mask.sum().clamp(min=1.0)
         squared_error = ((x.actions - out.mu.detach().clamp(-1.0, 1.0)) ** 2).mean(-1) * mask
         entropy_mean = ent_steps.sum().detach() / valid

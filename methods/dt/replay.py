@@ -151,8 +151,18 @@ class ReplayBuffer:
                 "stages": np.concatenate([t.stages for t in trajs]).astype(np.int64),
                 "rtg": np.concatenate([e.rtg for e in self.entries]).astype(np.float32),
                 "traj_of": np.repeat(np.arange(len(trajs)), lengths),
+                "online_windows": np.flatnonzero(np.repeat([e.offline_index < 0 for e in self.entries], lengths)),
             }
         return self._flat
+
+    @property
+    def online_window_ids(self) -> np.ndarray:
+        """Global ids of the windows that start in an online rollout (not in the offline logs)."""
+        return self.flat["online_windows"]
+
+    def is_online(self, ids: np.ndarray) -> np.ndarray:
+        """[n] bool: whether each global window id starts in an online rollout."""
+        return np.isin(np.asarray(ids, dtype=np.int64), self.online_window_ids)
 
     # window ids
     def locate(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -5,6 +5,7 @@ module imports no sampler: the table hands it the classes)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -16,10 +17,13 @@ from harness.method_api import Method, TrainContext
 from harness.method_config import require, require_int, require_number
 from harness.run_profile import section
 from methods.dt.action_loss import ACTION_LOSSES
+from methods.dt.exploration import RolloutExploration, check_exploration_config
 from methods.dt.heldout_probe import PreSuccessProbe, heldout_indices
 from methods.dt.learner import DTLearner, UpdateStats, shape_from_config
 from methods.dt.policy import DTPolicy, target_return
 from methods.dt.replay import ReplayBuffer
+from methods.dt.sampling.sampler_api import SampledBatch, seed_sequence
+from methods.dt.weight_average import WeightAverage
 from methods.obs_encoder import image_size
 from methods.obs_normalizer import ObsNormalizer
 
@@ -41,7 +45,27 @@ TRAIN_COLUMNS = (
     "episode_length",
     "buffer_trajectories",
     "buffer_windows",
+    "online_batch_share",
+    "rollout_noisy",
+    "g_star",
+    "eval_target",
+    "rollout_target",
 )
+
+LR_DECAYS = ("none", "linear", "cosine")
+
+
+def online_learning_rate(cfg: dict[str, Any], done: int, planned: int) -> float | None:
+    """The learning rate of the online update after `done` of `planned` online updates: `online_lr`
+    (or, when it is null, the pretraining `lr`) times the `online_lr_decay` factor (none: 1, linear:
+    1 - done/planned, cosine: (1 + cos(π·done/planned))/2, reaching 0 at the planned end).
+    None when both are unset: the pretraining schedule simply goes on, as before they existed."""
+    base, decay = cfg.get("online_lr"), str(cfg["online_lr_decay"])
+    if base is None and decay == "none":
+        return None
+    frac = min(done / planned, 1.0) if planned > 0 else 1.0
+    factor = {"none": 1.0, "linear": 1.0 - frac, "cosine": 0.5 * (1.0 + math.cos(math.pi * frac))}[decay]
+    return float(cfg["lr"] if base is None else base) * factor
 
 
 def check_learner_config(cfg: dict[str, Any]) -> None:
@@ -59,6 +83,11 @@ def check_learner_config(cfg: dict[str, Any]) -> None:
     # equal bounds fix σ (the squashed head then outputs exactly that value)
     require(cfg, "log_std_max", cfg["log_std_min"] <= cfg["log_std_max"], f"a number >= log_std_min={cfg['log_std_min']}")
     require(cfg, "action_loss", cfg.get("action_loss") in ACTION_LOSSES, ", ".join(ACTION_LOSSES))
+    check_exploration_config(cfg)
+    require(cfg, "online_lr", cfg.get("online_lr") is None or (isinstance(cfg["online_lr"], int | float) and not isinstance(cfg["online_lr"], bool) and math.isfinite(cfg["online_lr"]) and cfg["online_lr"] > 0), "null (the pretraining schedule goes on) or a finite number > 0")
+    require(cfg, "online_lr_decay", cfg.get("online_lr_decay") in LR_DECAYS, ", ".join(LR_DECAYS))
+    require_number(cfg, "ema_decay", 0.0, 1.0, high_open=True)
+    require_number(cfg, "online_batch_share", 0.0, 1.0, high_open=True)
     require_number(cfg, "beta_nll_exponent", 0.0, 1.0)
     require_int(cfg, "heldout_episodes", 0)
     for key in ("select_during_pretraining", "log_selection_diagnostics"):
@@ -129,12 +158,21 @@ class DTTraining:
         n_stages = len(info.stage_names)
         self.sampler = sampler_cls(cfg, ctx.spec.seed, n_stages, ctx.log_selection)
         self.pretrain_sampler = self.sampler if cfg["select_during_pretraining"] else pretraining_sampler_cls(cfg, ctx.spec.seed, n_stages, stream="pretraining")
-        best = max(t.episode_return for t in ctx.dataset.trajectories)
-        self.eval_policy = DTPolicy(self.learner, target_return(best, float(cfg["eval_target_mult"])), info.horizon, stochastic=False)
-        self.rollout_policy = DTPolicy(self.learner, target_return(best, float(cfg["rollout_target_mult"])), info.horizon, stochastic=True)
+        # the returns the policies condition on, capped at the largest return the task can attain
+        self.g_star = max(t.episode_return for t in ctx.dataset.trajectories)
+        self.eval_target = target_return(self.g_star, float(cfg["eval_target_mult"]), info.max_return)
+        self.rollout_target = target_return(self.g_star, float(cfg["rollout_target_mult"]), info.max_return)
+        ctx.log(f"returns: G* (best offline episode) {self.g_star:.3f}, evaluation target {self.eval_target:.3f}, rollout target {self.rollout_target:.3f}, task's max return {info.max_return}")
+        self.ema = WeightAverage(self.learner.model, float(cfg["ema_decay"])) if float(cfg["ema_decay"]) > 0 else None
+        self.eval_policy = DTPolicy(self.learner, self.eval_target, info.horizon, model=None if self.ema is None else self.ema.model)
+        self.exploration = RolloutExploration(cfg, info.act_dim, seed_sequence(ctx.spec.seed, "exploration"))
+        self.rollout_policy = DTPolicy(self.learner, self.rollout_target, info.horizon, exploration=self.exploration)
         self.batch_size = int(cfg["batch_size"])
-        self.sampler.set_schedule(round(ctx.budget.online_steps * float(cfg["updates_per_env_step"])))
+        self.online_share_rng = seed_sequence(ctx.spec.seed, "online_batch_share")
+        self.planned_online_updates = round(ctx.budget.online_steps * float(cfg["updates_per_env_step"]))
+        self.sampler.set_schedule(self.planned_online_updates)
         self.counters = {"online_updates": 0, "sampler_updates": 0}
+        self.online_drawn = [0, 0]  # windows drawn from online episodes / all, over the current episode's updates
 
     def restore(self) -> None:
         """Continue from the run's last checkpoint, if it has one."""
@@ -142,6 +180,10 @@ class DTTraining:
         if saved is None:
             return
         self.learner.load_state_dict(saved["learner"])
+        if self.ema is not None:
+            self.ema.load_state_dict(saved["ema"])
+        self.exploration.load_state_dict(saved["exploration"])
+        self.online_share_rng.bit_generator.state = saved["online_share_rng"]
         self.buffer = ReplayBuffer.from_state_dict(saved["buffer"], self.ctx.dataset)
         self.sampler.load_state_dict(saved["sampler"])
         if self.pretrain_sampler is not self.sampler:
@@ -155,18 +197,55 @@ class DTTraining:
             "sampler": self.sampler.state_dict(),
             "pretrain_sampler": self.pretrain_sampler.state_dict(),
             "counters": dict(self.counters),
+            "ema": None if self.ema is None else self.ema.state_dict(),
+            "exploration": self.exploration.state_dict(),
+            "online_share_rng": self.online_share_rng.bit_generator.state,
         }
 
     def train_step(self, chosen: Any) -> UpdateStats:
-        """One gradient step on a batch drawn by the sampler `chosen`."""
+        """One gradient step on a batch drawn by the sampler `chosen` (online, with
+        `online_batch_share` > 0: that share of the batch uniform from the online episodes'
+        windows, the rest from the sampler, as RLPD's symmetric sampling)."""
+        online = chosen is self.sampler and self.ctx.env_steps > 0
         # the refresh schedule of the sampler counts the updates it has served
-        batch = chosen.sample(self.buffer, self.learner, self.batch_size, self.counters["sampler_updates"] if chosen is self.sampler else self.learner.updates)
-        windows = self.buffer.windows(batch.ids)
-        stats = self.learner.update(self.learner.inputs(windows), batch.weights)
-        chosen.after_update(self.buffer, self.learner, batch, windows, stats)
+        update = self.counters["sampler_updates"] if chosen is self.sampler else self.learner.updates
+        extra = self.online_share_ids() if online else np.zeros(0, dtype=np.int64)
+        batch = chosen.sample(self.buffer, self.learner, self.batch_size - len(extra), update)
+        full = self.with_online_share(batch, extra)
+        windows = self.buffer.windows(full.ids)
+        lr = online_learning_rate(self.cfg, self.counters["online_updates"], self.planned_online_updates) if online else None
+        if lr is not None:
+            self.learner.set_learning_rate(lr)
+        stats = self.learner.update(self.learner.inputs(windows), full.weights, step_scheduler=lr is None)
+        if self.ema is not None:
+            self.ema.update(self.learner.model)
+        n = len(batch.ids)
+        own = (windows, stats) if not len(extra) else (windows.subset(np.arange(n)), dataclasses.replace(stats, window_nll=stats.window_nll[:n]))
+        chosen.after_update(self.buffer, self.learner, batch, *own)
         if chosen is self.sampler:
             self.counters["sampler_updates"] += 1
+        if online:
+            self.online_drawn[0] += int(self.buffer.is_online(full.ids).sum())
+            self.online_drawn[1] += len(full.ids)
         return stats
+
+    def online_share_ids(self) -> np.ndarray:
+        """⌊online_batch_share·B⌋ window ids uniform from the online episodes (none before the first)."""
+        online = self.buffer.online_window_ids
+        m = math.floor(float(self.cfg["online_batch_share"]) * self.batch_size + 1e-9)
+        if m == 0 or len(online) == 0:
+            return np.zeros(0, dtype=np.int64)
+        return online[self.online_share_rng.integers(0, len(online), size=m)]
+
+    def with_online_share(self, batch: SampledBatch, extra: np.ndarray) -> SampledBatch:
+        """The sampler's batch of B - m windows followed by the m online ones: the sampler's weights
+        keep their proportions over its (B - m)/B of the loss weight, each online window gets 1/B."""
+        if not len(extra):
+            return batch
+        b, m = self.batch_size, len(extra)
+        weights = np.asarray(batch.weights, dtype=np.float64)
+        weights = np.concatenate([weights / weights.sum() * (b - m) / b, np.full(m, 1.0 / b)])
+        return SampledBatch(np.concatenate([batch.ids, extra]), weights)
 
     def train_row(self, phase: str, stats: list[UpdateStats], **episode: Any) -> dict[str, Any]:
         def mean(key: str) -> float:
@@ -190,6 +269,11 @@ class DTTraining:
             "episode_length": float("nan"),
             "buffer_trajectories": self.buffer.n_trajectories,
             "buffer_windows": self.buffer.n_windows,
+            "online_batch_share": float("nan"),
+            "rollout_noisy": float("nan"),
+            "g_star": self.g_star,
+            "eval_target": self.eval_target,
+            "rollout_target": self.rollout_target,
         }
         row.update(episode)
         return {k: row[k] for k in TRAIN_COLUMNS}
@@ -210,7 +294,7 @@ class DTTraining:
                     ctx.save_checkpoint(self.state())
 
     def rollout(self, env: Any) -> Trajectory:
-        """One stochastic episode of the rollout policy, cut short when the env-step budget runs out."""
+        """One episode of the rollout policy (exploring as configured), cut short when the env-step budget runs out."""
         obs, _ = env.reset()
         self.rollout_policy.reset()
         record: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards", "stages", "successes")}
@@ -238,11 +322,14 @@ class DTTraining:
         traj = self.rollout(env)
         self.sampler.on_buffer_change(self.buffer, self.buffer.add(traj))
         stats = []
+        self.online_drawn = [0, 0]
         for _ in range(round(len(traj) * float(self.cfg["updates_per_env_step"]))):
             with section("online_updates"):
                 stats.append(self.train_step(self.sampler))
             self.counters["online_updates"] += 1
-        ctx.log_train(**self.train_row("online", stats, episode_return=traj.episode_return, episode_success=float(traj.success_once), episode_length=len(traj)))
+        share = self.online_drawn[0] / self.online_drawn[1] if self.online_drawn[1] else float("nan")
+        episode = {"episode_return": traj.episode_return, "episode_success": float(traj.success_once), "episode_length": len(traj), "online_batch_share": share, "rollout_noisy": float(self.exploration.noisy)}
+        ctx.log_train(**self.train_row("online", stats, **episode))
         evaluate(ctx, self.eval_policy)
         if ctx.checkpoint_due() or ctx.online_steps_left == 0:
             ctx.save_checkpoint(self.state())
