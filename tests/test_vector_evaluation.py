@@ -136,6 +136,7 @@ def test_the_dt_batched_act_matches_its_one_episode_act():
 
     from harness.method_config import resolve_config
     from methods.dt.learner import DTLearner, shape_from_config
+    from methods.dt.batched_policy import ROW_BY_ROW_STEPS
     from methods.dt.policy import DTPolicy
     from methods.obs_normalizer import ObsNormalizer
 
@@ -158,6 +159,13 @@ def test_the_dt_batched_act_matches_its_one_episode_act():
             policy.observe(float(rewards[t, e]))
     for t in range(horizon + 3):
         live = rows if t < 5 else rows[1:]  # episode 0 ends early: the others carry on
-        np.testing.assert_array_equal(batch.act(obs[t, live], live), single[t, live])  # bit for bit (see batched_policy.py)
+        got = batch.act(obs[t, live], live)
+        if t < ROW_BY_ROW_STEPS:
+            np.testing.assert_array_equal(got, single[t, live])  # one forward per episode: the one-by-one kernels
+        else:
+            # one forward for all: bit for bit where torch's CPU kernels give a row the same bits
+            # whatever the batch (AVX2 machines); within float32 rounding elsewhere (an AVX-512
+            # Xeon here: up to 6e-8), as methods/dt/batched_policy.py says
+            np.testing.assert_allclose(got, single[t, live], rtol=0, atol=1e-6)
         batch.observe(rewards[t, live], live)
     assert policy.rewards_observed == n * (horizon + 3) + 5 + 2 * (horizon + 3)

@@ -11,8 +11,12 @@ episode (a 1-3-row call takes another kernel, whose bits also depend on the row'
 alignment), so the first ROW_BY_ROW_STEPS steps of an episode (context length 1-3) run one
 episode per forward, on inputs copied to their own memory, and every later step runs one
 forward for all.
-tests/test_vector_evaluation.py checks the actions are equal, bit for bit; on other hardware
-(other BLAS kernels, a GPU) they may differ in the last bits, and with them chaotic episodes.
+That holds on the AVX2 machines this was measured on; on an AVX-512 Xeon (this project's
+machine of 2026-12-20) the batched forward's rows differ from the one-by-one ones by up to 6e-8
+from a context of 4 steps on, so there a batched evaluation is equal to a one-by-one one only up to
+float32 rounding (and chaotic episodes may then part). tests/test_vector_evaluation.py checks the
+first steps bit for bit and the rest to 1e-6; on other hardware (other BLAS kernels, a GPU) they
+may differ in the last bits too.
 """
 
 from __future__ import annotations
