@@ -55,9 +55,9 @@ def test_variants_become_rows_of_their_own_only_when_asked(tmp_path):
         write_run(tmp_path, "e2dt", "nut_assembly", seed, (0.0, 0.4, 0.5), overrides={"is_exponent": 0.0})
         write_run(tmp_path, "dt", "nut_assembly", seed, (0.0, 0.2, 0.2))
     plain = build_report(ReportOptions(results=tmp_path, out=tmp_path / "a", reps=100))
-    assert {m for (_, m, _) in _headline_rows(plain)} == {"e2dt"}
+    assert {m for (_, m, _) in _headline_rows(plain)} == {"e2dt", "dt"}  # dt: its own online gain
     both = build_report(ReportOptions(results=tmp_path, out=tmp_path / "b", reps=100, variants=True))
-    assert {m for (_, m, _) in _headline_rows(both)} == {"e2dt", "e2dt[is_exponent=0.0]"}
+    assert {m for (_, m, _) in _headline_rows(both)} == {"e2dt", "e2dt[is_exponent=0.0]", "dt"}
     table3 = both.files["tables/table3_ablation_nut_assembly.md"].decode()
     assert "E²DT (Full) (is_exponent=0.0)" in table3
     assert method_order({"dt", "e2dt[is_exponent=0.0]", "e2dt", "relo"}) == ["dt", "relo", "e2dt", "e2dt[is_exponent=0.0]"]

@@ -3,7 +3,7 @@
 Modules, one idea each:
 
     layout.py            what the paper's tables are (rows, columns, labels); one colour per method
-    records.py           finished run records -> tidy frames (runs, eval curves, selection diagnostics, choice usage)
+    records.py           finished run records -> tidy frames (runs, eval curves, selection diagnostics, choice usage, online episodes)
     statistics.py        rliable estimates (stratified bootstrap, fixed seed), env steps to a threshold
     tables.py            a table model rendered as Markdown and as LaTeX (booktabs)
     figures.py           matplotlib/rliable figures as deterministic PNG and PDF bytes
@@ -12,6 +12,8 @@ Modules, one idea each:
     paper_tables.py      Tables I, II, III and the ManiSkill2 numbers
     rliable_sections.py  IQM / mean aggregates, performance profiles, probability of improvement,
                          sample-efficiency curves, env steps to X% success
+    online_gain.py       a run's online gain: final success_once minus its evaluation at 0 env steps
+    online_phase.py      the DT family's online phase: exploration gap, online batch share, rollout vs eval return
     sensitivity.py       success vs k/N, eta, H, K from sweep runs; Optuna importances
     choice_usage.py      per-evaluation usage of named discrete choices (MAPLE's primitives)
     index_page.py        reports/index.md

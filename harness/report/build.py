@@ -40,6 +40,7 @@ from harness.report.layout import (
     variant_row_name,
 )
 from harness.report.model import Report, ReportOptions, TaskStats, success_scores, variant_scores
+from harness.report.online_phase import online_phase_section
 from harness.report.paper_tables import ablation_table, rows_for, suite_table
 from harness.report.paper_values import default_paper_values_file, load_paper_values
 from harness.report.records import filter_records, load_records
@@ -57,7 +58,7 @@ from harness.report.statistics import Estimate
 
 RESULTS_COLUMNS = ["item", "task", "method", "versus", "metric", "x", "value", "ci_low", "ci_high", "n_seeds"]
 OWNED_DIRS = ("tables", "figures")
-OWNED_SUFFIXES = (".md", ".tex", ".png", ".pdf")
+OWNED_SUFFIXES = (".md", ".tex", ".csv", ".png", ".pdf")
 
 
 # --------------------------------------------------------------------------- results.csv
@@ -213,9 +214,10 @@ def build_report(opts: ReportOptions) -> Report:
     scores = success_scores(main)
     stats = TaskStats(scores, opts.reps)
 
-    headline_section(report, main, opts)
+    headline_section(report, main, main_evals, opts)
     paper_tables(report, main, scores, stats, opts, paper)
     rliable_and_curves(report, main, main_evals, scores, stats, opts)
+    online_phase_section(report, main, main_evals, of_main_rows(records.online, main), opts)
     choice_usage_section(report, of_main_rows(records.usage, main))
     sensitivity_section(report, records, opts)
 

@@ -43,6 +43,17 @@ class Curve:
     n: int
 
 
+@dataclass(frozen=True)
+class ReturnCurves:
+    """One method's mean returns on one task (online_phase.py): evaluations and binned rollouts."""
+
+    eval_steps: np.ndarray
+    eval_return: np.ndarray
+    rollout_steps: np.ndarray  # the middle of each interval between evaluation points that has rollouts
+    rollout_return: np.ndarray
+    n: int  # seeds
+
+
 def render(fig: Figure) -> tuple[bytes, bytes]:
     """(PNG bytes, PDF bytes) with fixed metadata."""
     FigureCanvasAgg(fig)
@@ -145,6 +156,39 @@ def sample_efficiency(title: str, panels: Sequence[tuple[str, dict[str, Curve]]]
             ax.set_visible(False)
         fig.suptitle(title)
         fig.legend(handles=_legend_handles(methods), loc="outside lower center", ncol=min(len(methods), 5), frameon=False)
+        return render(fig)
+
+
+def rollout_vs_eval(title: str, panels: Sequence[tuple[str, dict[str, ReturnCurves]]], methods: Sequence[str]) -> tuple[bytes, bytes]:
+    """One panel per task: per method, the mean evaluation return over seeds at each evaluation
+    point (solid, markers) and the mean online rollout return per interval between evaluation
+    points (dashed, same colour)."""
+    from matplotlib.lines import Line2D
+
+    rows, cols = _grid(len(panels))
+    with _style():
+        fig = Figure(figsize=(4.6 * cols, 3.4 * rows + 0.8), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+        for ax, (task_title, curves) in zip(axes, panels, strict=False):
+            for method in [m for m in methods if m in curves]:
+                c = curves[method]
+                colour = method_colour(method)
+                ax.plot(c.eval_steps, c.eval_return, "-o", color=colour, linewidth=1.8, markersize=4)
+                ax.plot(c.rollout_steps, c.rollout_return, "--x", color=colour, linewidth=1.5, markersize=5)
+            ax.set_title(task_title)
+            ax.set_xlabel("online env steps")
+            ax.set_ylabel("episode return (mean over seeds)")
+            ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+            ax.grid(True, alpha=0.3)
+            ax.spines[["top", "right"]].set_visible(False)
+        for ax in axes[len(panels) :]:
+            ax.set_visible(False)
+        fig.suptitle(title)
+        handles = _legend_handles(methods) + [
+            Line2D([], [], color="0.3", linestyle="-", marker="o", markersize=4, label="evaluation"),
+            Line2D([], [], color="0.3", linestyle="--", marker="x", markersize=5, label="online rollouts (binned)"),
+        ]
+        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5), frameon=False)
         return render(fig)
 
 

@@ -8,6 +8,10 @@ two methods' seeds, rliable's), and a verdict in words:
 - "E²DT beats DT": the CI of P(E²DT > DT) lies above 0.5;
 - "DT beats E²DT": it lies below 0.5;
 - "no detectable difference": the CI contains 0.5 (or there are too few seeds for a CI).
+
+Beside the verdict, each method's online gain (online_gain.py: per run, final success_once minus
+the evaluation at 0 env steps, in points; mean over seeds with its 95% bootstrap CI over runs):
+how much of each method's final success the online phase added.
 """
 
 from __future__ import annotations
@@ -19,8 +23,9 @@ import pandas as pd
 
 from harness.report.layout import base_method, method_label, method_label_tex, method_order, task_label, task_order
 from harness.report.model import Report, ReportOptions
+from harness.report.online_gain import gain_estimate, online_gains
 from harness.report.statistics import Estimate, interval_estimates, iqm, probability_of_improvement
-from harness.report.tables import Column, Row, Table, TextCell
+from harness.report.tables import Column, Note, Row, Table, TextCell
 
 SECTION = "Headline: does E²DT beat DT?"
 BASELINE = "dt"
@@ -52,14 +57,25 @@ def _interval(est: Estimate, decimals: int, signed: bool = False) -> str:
     return text + (f" [{fmt.format(est.low)}, {fmt.format(est.high)}]" if est.has_ci else "")
 
 
-def headline_section(report: Report, main: pd.DataFrame, opts: ReportOptions) -> None:
+def _gain_cell(est: Estimate | None) -> TextCell | None:
+    if est is None:
+        return None
+    text = _interval(est, 1, signed=True)
+    return TextCell(text, text)
+
+
+def headline_section(report: Report, main: pd.DataFrame, evals: pd.DataFrame, opts: ReportOptions) -> None:
+    """`evals`: the evaluations of the main-table runs (for the online gain's step-0 evaluation)."""
     contenders = [m for m in method_order(set(main["method"])) if base_method(m) == "e2dt"]
+    gains = online_gains(main, evals)
     rows, cells = [], {}
     for task in task_order(set(main["task"])):
         task_runs = main[main["task"] == task]
         dt = task_runs.loc[task_runs["method"] == BASELINE, "final_success"].to_numpy(dtype=float)
         if dt.size == 0:
             continue
+        dt_gain = gain_estimate(gains.loc[task_runs.loc[task_runs["method"] == BASELINE, "run_id"]], opts.reps)
+        dt_gain_recorded = False
         for method in contenders:
             ours = task_runs.loc[task_runs["method"] == method, "final_success"].to_numpy(dtype=float)
             if ours.size == 0:
@@ -69,6 +85,11 @@ def headline_section(report: Report, main: pd.DataFrame, opts: ReportOptions) ->
             diff = iqm_difference(ours.reshape(-1, 1), dt.reshape(-1, 1), opts.reps)
             report.result("headline", task, method, "probability_of_improvement", p, versus=BASELINE)
             report.result("headline", task, method, "iqm_difference", diff, versus=BASELINE)
+            gain = gain_estimate(gains.loc[task_runs.loc[task_runs["method"] == method, "run_id"]], opts.reps)
+            report.result("headline", task, method, "online_gain_points", gain, n=0 if gain is None else None, versus=BASELINE)
+            if not dt_gain_recorded:
+                report.result("headline", task, BASELINE, "online_gain_points", dt_gain, n=0 if dt_gain is None else None)
+                dt_gain_recorded = True
             said = verdict(p)
             label = f"{task_label(task)} — {method_label(method)}"
             label_tex = f"{task_label(task)} --- {method_label_tex(method)}"
@@ -78,6 +99,8 @@ def headline_section(report: Report, main: pd.DataFrame, opts: ReportOptions) ->
             cells[(key, "iqm_diff")] = TextCell(_interval(diff.scaled(100.0), 1, signed=True), _interval(diff.scaled(100.0), 1, signed=True))
             cells[(key, "p_improvement")] = TextCell(_interval(p, 2), _interval(p, 2))
             cells[(key, "verdict")] = TextCell(f"**{said}**", said.replace("²", "$^{2}$"))
+            cells[(key, "gain_ours")] = _gain_cell(gain)
+            cells[(key, "gain_dt")] = _gain_cell(dt_gain)
     if not rows:
         report.notes.append("The headline (does E²DT beat DT?) is not shown: no task has finished runs of both e2dt and dt.")
         return
@@ -91,14 +114,24 @@ def headline_section(report: Report, main: pd.DataFrame, opts: ReportOptions) ->
             Column("iqm_diff", "IQM difference, points [95% CI]", r"IQM diff.\ [95\% CI]", None),
             Column("p_improvement", "P(E²DT > DT) [95% CI]", r"P(E$^{2}$DT $>$ DT) [95\% CI]", None),
             Column("verdict", "verdict", "verdict", None),
+            Column("gain_ours", "E²DT online gain, points [95% CI]", r"E$^{2}$DT online gain [95\% CI]", None),
+            Column("gain_dt", "DT online gain, points [95% CI]", r"DT online gain [95\% CI]", None),
         ],
         rows=rows,
         cells=cells,
         ci_note=False,
+        notes=[
+            Note(
+                "Online gain: per run, its final success_once minus its evaluation at 0 env steps (after offline pretraining), in points; the mean over seeds with its 95% bootstrap CI over runs.",
+                r"Online gain: per run, its final success\_once minus its evaluation at 0 env steps (after offline pretraining), in points; the mean over seeds with its 95\% bootstrap CI over runs.",
+            )
+        ],
+        missing_note=Note("—: no run of the method has an evaluation at 0 env steps, so no online gain.", "---: no run of the method has an evaluation at 0 env steps, so no online gain."),
     )
     report.table(
         SECTION,
         table,
         "Per task, the paper's central claim tested on these records: P(E²DT > DT) is rliable's probability of improvement over the two methods' seeds (final success_once), "
-        "the IQM difference is in success points; both CIs are 95% stratified independent bootstraps. The verdict says \"beats\" only when the CI of P(E²DT > DT) excludes 0.5.",
+        'the IQM difference is in success points; both CIs are 95% stratified independent bootstraps. The verdict says "beats" only when the CI of P(E²DT > DT) excludes 0.5. '
+        "The online gains say how many success points each method's online phase added to its policy after offline pretraining.",
     )

@@ -13,6 +13,9 @@ from dataclasses import dataclass
 
 PAPER_METHODS: tuple[str, ...] = ("dt", "her", "synther", "maple", "relo", "skilltree", "e2dt")
 ABLATION_METHODS: tuple[str, ...] = ("e2dt", "e2dt-quality-only", "e2dt-diversity-only", "dt")
+# The Decision-Transformer family (methods/dt: one learner, different samplers): their train.csv
+# online rows are the DT's stochastic rollouts, read by the online-phase section
+DT_FAMILY: tuple[str, ...] = ("dt", "e2dt", "e2dt-quality-only", "e2dt-diversity-only", "relo")
 REFERENCE_METHOD = "e2dt"  # probability of improvement is of this method over each other one
 # A footnote under every table with a number of the method (what its cells count, where it differs
 # from the other methods' reading)
@@ -126,6 +129,11 @@ def group_of(task: str) -> str:
 def base_method(method: str) -> str:
     """`e2dt[is_exponent=0.5]` (a `--variants` row) -> `e2dt`; a plain name -> itself."""
     return method.split("[", 1)[0]
+
+
+def is_dt_family(method: str) -> bool:
+    """dt, e2dt, its ablations and relo, and their `--variants` rows."""
+    return base_method(method) in DT_FAMILY
 
 
 def variant_row_name(method: str, overrides: dict) -> str:

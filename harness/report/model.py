@@ -57,11 +57,13 @@ class Report:
             {"item": item, "task": task, "method": method, "versus": versus, "metric": metric, "x": x, "value": value, "ci_low": low, "ci_high": high, "n_seeds": n if n is not None else ""}
         )
 
-    def table(self, section: str, table: Table, sentence: str) -> None:
+    def table(self, section: str, table: Table, sentence: str, extra: dict[str, bytes] | None = None) -> None:
+        """The table as Markdown and LaTeX; `extra`: further files of its entry (e.g. its per-seed CSV)."""
         md = render_markdown(table)
         self.files[f"tables/{table.key}.md"] = md.encode()
         self.files[f"tables/{table.key}.tex"] = render_latex(table).encode()
-        self.entries.append(Entry(section, table.title, sentence, md, [f"tables/{table.key}.md", f"tables/{table.key}.tex"]))
+        self.files.update(extra or {})
+        self.entries.append(Entry(section, table.title, sentence, md, [f"tables/{table.key}.md", f"tables/{table.key}.tex", *(extra or {})]))
 
     def figure(self, section: str, key: str, title: str, sentence: str, rendered: tuple[bytes, bytes]) -> None:
         png, pdf = rendered

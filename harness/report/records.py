@@ -11,7 +11,12 @@ Frames:
                 selection_rows, variants (JSON {name: success_once} of the method's other
                 deployable policies, summary.json `variants`, e.g. SkillTree's distilled tree)
     evals       one row per evaluation: run_id, budget, task, method, variant, seed, env_steps,
-                success_once
+                success_once, return (NaN where eval.csv has no return column)
+    online      one row per online rollout episode (train.csv rows with phase == "online", in
+                their logged order): run_id, task, method, variant, seed, episode (0, 1, ... in
+                that order), env_steps, episode_return, episode_success, and the DT family's
+                optional columns online_batch_share, rollout_target, eval_target, g_star (NaN
+                where the file has no such column, as in records written before they existed)
     usage       one row per logged choice-usage fraction: run_id, task, method, variant, seed,
                 env_steps, source (eval / train), choice, fraction
 `redundancy` / `diversity`: the mean of selection.csv's columns over the run's online-phase
@@ -37,7 +42,10 @@ from harness.errors import UserError
 from harness.store import DONE, RunFolder, RunStore
 
 RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants"]
-EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once"]
+EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once", "return"]
+ONLINE_OPTIONAL = ("online_batch_share", "rollout_target", "eval_target", "g_star")  # DT-family columns, absent from older records
+ONLINE_VALUES = ["env_steps", "episode_return", "episode_success", *ONLINE_OPTIONAL]
+ONLINE_COLUMNS = ["run_id", "task", "method", "variant", "seed", "episode", *ONLINE_VALUES]
 CHOICE_COLUMNS = ["env_steps", "source", "choice", "fraction"]  # one run's usage rows (choice_usage)
 USAGE_COLUMNS = ["run_id", "task", "method", "variant", "seed", *CHOICE_COLUMNS]
 USAGE_SOURCES = ("eval", "train")
@@ -51,13 +59,15 @@ class Records:
     skipped: list[str] = field(default_factory=list)  # "run_id: why" for unreadable records
     unfinished: list[str] = field(default_factory=list)  # "run_id: state" for folders not (yet) finished
     usage: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=USAGE_COLUMNS))
+    online: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=ONLINE_COLUMNS))
 
     def select(self, mask: pd.Series) -> Records:
         runs = self.runs[mask].reset_index(drop=True)
         kept = set(runs["run_id"])
         evals = self.evals[self.evals["run_id"].isin(kept)].reset_index(drop=True)
         usage = self.usage[self.usage["run_id"].isin(kept)].reset_index(drop=True)
-        return Records(runs, evals, {k: v for k, v in self.configs.items() if k in kept}, list(self.skipped), list(self.unfinished), usage)
+        online = self.online[self.online["run_id"].isin(kept)].reset_index(drop=True)
+        return Records(runs, evals, {k: v for k, v in self.configs.items() if k in kept}, list(self.skipped), list(self.unfinished), usage, online)
 
 
 def read_selection(path: Path) -> pd.DataFrame:
@@ -139,7 +149,9 @@ def _load_one(folder: RunFolder, selection: pd.DataFrame) -> tuple[dict[str, Any
     evals = pd.read_csv(eval_path)
     if not {"env_steps", "success_once"} <= set(evals.columns):
         raise ValueError("eval.csv lacks env_steps or success_once")
-    evals = evals[["env_steps", "success_once"]].astype({"env_steps": np.int64, "success_once": float})
+    if "return" not in evals.columns:
+        evals["return"] = np.nan
+    evals = evals[["env_steps", "success_once", "return"]].astype({"env_steps": np.int64, "success_once": float, "return": float})
     for key in ("run_id", "budget", "task", "method", "variant", "seed"):
         evals[key] = run[key]
     return run, evals[EVAL_COLUMNS], config
@@ -150,6 +162,32 @@ def _load_usage(selection: pd.DataFrame, run: dict[str, Any]) -> pd.DataFrame:
     for key in ("run_id", "task", "method", "variant", "seed"):
         usage[key] = run[key]
     return usage[USAGE_COLUMNS]
+
+
+def online_episodes(path: Path) -> pd.DataFrame:
+    """A train.csv's online rollout episodes (rows with phase == "online" that log an
+    episode_return), in logged order, with ONLINE_VALUES columns (NaN for a column the file lacks);
+    empty when there is no such file or row (methods with another layout)."""
+    if not path.exists() or path.stat().st_size == 0:
+        return pd.DataFrame(columns=["episode", *ONLINE_VALUES])
+    try:
+        frame = pd.read_csv(path)
+    except (ValueError, pd.errors.ParserError):  # a damaged train.csv costs the online-phase numbers only, not the run
+        return pd.DataFrame(columns=["episode", *ONLINE_VALUES])
+    if not {"phase", "episode_return", "env_steps"} <= set(frame.columns):
+        return pd.DataFrame(columns=["episode", *ONLINE_VALUES])
+    rows = frame[frame["phase"].astype(str) == "online"]
+    rows = rows[pd.to_numeric(rows["episode_return"], errors="coerce").notna()].reset_index(drop=True)
+    out = pd.DataFrame({c: pd.to_numeric(rows[c], errors="coerce") if c in rows.columns else np.nan for c in ONLINE_VALUES}, index=rows.index, dtype=float)
+    out.insert(0, "episode", np.arange(len(out), dtype=np.int64))
+    return out
+
+
+def _load_online(folder: RunFolder, run: dict[str, Any]) -> pd.DataFrame:
+    online = online_episodes(folder.csv("train"))
+    for key in ("run_id", "task", "method", "variant", "seed"):
+        online[key] = run[key]
+    return online[ONLINE_COLUMNS]
 
 
 def unfinished_reason(folder: RunFolder, state: str) -> str:
@@ -163,7 +201,7 @@ def unfinished_reason(folder: RunFolder, state: str) -> str:
 def load_records(results: Path) -> Records:
     """Every finished run under `results`, in sorted run-id order; every other folder holding a
     spec.json is listed in `skipped` (finished but unreadable) or `unfinished`, with why."""
-    runs, evals, usages, configs, skipped, unfinished = [], [], [], {}, [], []
+    runs, evals, usages, onlines, configs, skipped, unfinished = [], [], [], [], {}, [], []
     for folder in RunStore(results).iter_folders():
         state = folder.state()
         if state != DONE:
@@ -173,6 +211,7 @@ def load_records(results: Path) -> Records:
             selection = read_selection(folder.csv("selection"))
             run, run_evals, config = _load_one(folder, selection)
             usage = _load_usage(selection, run)
+            online = _load_online(folder, run)
         except (ValueError, KeyError, TypeError, pd.errors.ParserError) as exc:
             skipped.append(f"{folder.path.relative_to(results)}: {exc}")
             continue
@@ -180,13 +219,17 @@ def load_records(results: Path) -> Records:
         evals.append(run_evals)
         if not usage.empty:
             usages.append(usage)
+        if not online.empty:
+            onlines.append(online)
         configs[run["run_id"]] = config
     run_frame = pd.DataFrame(runs, columns=RUN_COLUMNS).sort_values("run_id", kind="stable").reset_index(drop=True)
     eval_frame = pd.concat(evals, ignore_index=True) if evals else pd.DataFrame(columns=EVAL_COLUMNS)
     eval_frame = eval_frame.sort_values(["run_id", "env_steps"], kind="stable").reset_index(drop=True)
     usage_frame = pd.concat(usages, ignore_index=True) if usages else pd.DataFrame(columns=USAGE_COLUMNS)
     usage_frame = usage_frame.sort_values(["run_id", "env_steps", "source"], kind="stable").reset_index(drop=True)
-    return Records(run_frame, eval_frame, configs, sorted(skipped), sorted(unfinished), usage_frame)
+    online_frame = pd.concat(onlines, ignore_index=True) if onlines else pd.DataFrame(columns=ONLINE_COLUMNS)
+    online_frame = online_frame.sort_values(["run_id", "episode"], kind="stable").reset_index(drop=True)
+    return Records(run_frame, eval_frame, configs, sorted(skipped), sorted(unfinished), usage_frame, online_frame)
 
 
 def split_names(text: str | None) -> list[str] | None:
