@@ -1,16 +1,16 @@
 """Benchmarks and measurements run by `harness bench NAME`; importing this package registers them.
 
-bench_dpp             `bench dpp`: greedy MAP k-DPP alone, fast vs naive
-bench_sampler         `bench sampler`: one E²DT refresh stage by stage, and its share of a run
-bench_encoder         `bench encoder`: a DT update with state vs RGB-D observations
-bench_eval            `bench eval`: one evaluation one by one vs batched, 1 vs N eval workers
+dpp                   `bench dpp`: greedy MAP k-DPP alone, fast vs naive
+sampler               `bench sampler`: one E²DT refresh stage by stage, and its share of a run
+encoder               `bench encoder`: a DT update with state vs RGB-D observations
+evaluation            `bench eval`: one evaluation one by one vs batched, 1 vs N eval workers
 expert_success        `bench expert`: a task's scripted expert, success rate and return
 maniskill_throughput  `bench maniskill_throughput`: ManiSkill env steps/s, harness adapter vs raw
 goal_agreement        `bench goal_agreement`: HER's goal reward vs robosuite's success check
-bench_synther         `bench synther`: one SynthER retrain + refill cycle, its cost and fidelity
-exploration_gap       `bench exploration`: the DT's first rollouts per exploration candidate vs its step-0 evaluation
+synther               `bench synther`: one SynthER retrain + refill cycle, its cost and fidelity
+exploration           `bench exploration`: the DT's first rollouts per exploration candidate vs its step-0 evaluation
 
 benchmarks/ may import harness, methods and tasks; nothing under methods/ or tasks/ imports it.
 """
 
-from benchmarks import bench_dpp, bench_encoder, bench_eval, bench_sampler, bench_synther, expert_success, exploration_gap, goal_agreement, maniskill_throughput  # noqa: F401
+from benchmarks import dpp, encoder, evaluation, expert_success, exploration, goal_agreement, maniskill_throughput, sampler, synther  # noqa: F401

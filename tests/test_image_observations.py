@@ -90,7 +90,7 @@ def test_methods_run_end_to_end_on_image_observations(tmp_path, monkeypatch, met
 
 
 def test_bench_encoder_times_both_modes():
-    from benchmarks.bench_encoder import run
+    from benchmarks.encoder import run
 
     lines: list[str] = []
     rows = run(console_print=lines.append, budget="smoke", repeats=1)

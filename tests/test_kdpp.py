@@ -196,7 +196,7 @@ def test_median_bandwidth_is_the_median_pairwise_distance() -> None:
 
 
 def test_bench_dpp_rows_and_registered_table() -> None:
-    from benchmarks import bench_dpp as bench
+    from benchmarks import dpp as bench
     from harness import registry
 
     assert registry._BENCHMARKS["dpp"] is bench.run  # registered on import (no full discovery needed)

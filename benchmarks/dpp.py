@@ -42,7 +42,7 @@ _MEMORY_PROBE = """
 import json, resource, sys
 import numpy as np, torch
 sys.path.insert(0, {root!r})
-from benchmarks.bench_dpp import bench_inputs
+from benchmarks.dpp import bench_inputs
 from methods.selection.kdpp_greedy import greedy_kdpp_map
 
 def status_kib(field):
