@@ -36,7 +36,7 @@ from methods.selection.kdpp_greedy import greedy_kdpp_map, greedy_kdpp_map_naive
 
 __all__ = ["bench_dpp", "bench_inputs", "fast_path_buffer_bytes", "measure_peak_rss_mib", "run"]
 
-_REPO_ROOT = Path(__file__).resolve().parents[2]
+_REPO_ROOT = Path(__file__).resolve().parents[1]
 
 _MEMORY_PROBE = """
 import json, resource, sys
