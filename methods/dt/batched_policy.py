@@ -26,6 +26,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from methods.dt.acting import one_intra_op_thread
+
 if TYPE_CHECKING:
     from methods.dt.learner import DTLearner
     from methods.dt.model import DecisionTransformer
@@ -52,8 +54,6 @@ class DTEpisodes:
             self.owner.rewards_observed += len(rows)
 
     def act(self, obs: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        from methods.dt.policy import one_intra_op_thread
-
         with one_intra_op_thread(), torch.no_grad():
             return self._act(np.asarray(obs, dtype=np.float32), np.asarray(rows, dtype=np.int64))
 

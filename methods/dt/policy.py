@@ -12,30 +12,14 @@ evaluator drives `start_episodes(n)` instead (methods/dt/batched_policy.py).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
-
 import numpy as np
 import torch
 
+from methods.dt.acting import one_intra_op_thread
 from methods.dt.batched_policy import DTEpisodes
 from methods.dt.exploration import RolloutExploration
 from methods.dt.learner import DTLearner
 from methods.dt.model import DecisionTransformer
-
-
-@contextmanager
-def one_intra_op_thread() -> Iterator[None]:
-    """A single-step forward is far too small for intra-op threads: on a busy 2-core machine two
-    threads make it 10-50x slower (OpenMP waits), so acting runs on one and restores the count."""
-    threads = torch.get_num_threads()
-    if threads > 1:
-        torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        if threads > 1:
-            torch.set_num_threads(threads)
 
 
 def target_return(best_return: float, multiple: float, max_return: float | None = None) -> float:
