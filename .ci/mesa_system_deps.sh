@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The project's system dependencies from Mesa, in one apt call so that they come from one Mesa:
-#   - a Vulkan driver for the ManiSkill tasks (tasks/MANISKILL.md): ManiSkill 3 / SAPIEN 3 need
+#   - a Vulkan driver for the ManiSkill tasks (tasks/maniskill/README.md): ManiSkill 3 / SAPIEN 3 need
 #     a Vulkan device even for state-only CPU simulation (loading a scene builds render
 #     materials). Without a GPU the CPU driver lavapipe (mesa-vulkan-drivers) provides one, but
 #     it must be Mesa >= 23: Debian 12's Mesa 22.3 lacks descriptorBindingPartiallyBound and
 #     SAPIEN says "failed to find a rendering device".
-#   - EGL for the sim twins' wrist camera (tasks/twin_camera.py renders off-screen with Mesa's
+#   - EGL for the sim twins' wrist camera (tasks/twin/camera.py renders off-screen with Mesa's
 #     llvmpipe through libegl1 / libegl-mesa0), which must match the Mesa (mesa-libgallium) the
 #     Vulkan driver brought.
 #   Debian 12 (bookworm): Mesa from bookworm-backports, through an apt source derived from the

@@ -1,4 +1,4 @@
-"""Agreement of a robosuite task's goal reward (tasks/robosuite_goals.py, HER's view) with
+"""Agreement of a robosuite task's goal reward (tasks/robosuite/goals.py, HER's view) with
 robosuite's own success check, on the task's shared offline logs (made if absent).
 
     harness bench goal_agreement --set task=block_stack [--set budget=quick] [--set episodes=10] [--set data_dir=DIR]
@@ -15,7 +15,7 @@ from typing import Any
 from harness.budget import get_budget
 from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs
 from harness.registry import get_task, register_benchmark
-from tasks.robosuite_goals import GOAL_SPACES, measure_agreement
+from tasks.robosuite.goals import GOAL_SPACES, measure_agreement
 
 
 def goal_agreement(task: str, budget: str = "quick", episodes: int | None = None, data_dir: str | None = None, console_print: Callable[..., Any] = print) -> dict[str, Any]:

@@ -42,7 +42,7 @@ def _time_steps(step, reset, action_dim: int, steps: int, horizon: int) -> float
 
 
 def raw_steps_per_s(task, mode: str, steps: int, horizon: int) -> float:
-    from tasks.maniskill_env import import_maniskill
+    from tasks.maniskill.env import import_maniskill
 
     import_maniskill()
     env = gym.make(

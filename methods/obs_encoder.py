@@ -2,7 +2,7 @@
 
 Vector observations get one linear layer. Image observations (a task with `image_shape`,
 e.g. ManiSkill's `--obs-mode rgbd`: the flat vector is proprioception first, then one
-(C, H, W) image flattened C-order, see tasks/MANISKILL.md) get a small CNN on the image plus
+(C, H, W) image flattened C-order, see tasks/maniskill/README.md) get a small CNN on the image plus
 a linear layer on the proprioception, summed (= one linear layer on their concatenation).
 
 The CNN is the Nature-DQN layout (kernels 8/4/3, strides 4/2/1) with fewer channels

@@ -1,4 +1,4 @@
-"""The robosuite tasks' goal-conditioned views (tasks/robosuite_goals.py): dict spaces, a
+"""The robosuite tasks' goal-conditioned views (tasks/robosuite/goals.py): dict spaces, a
 vectorised sparse compute_reward, relabelling consistency, and agreement with robosuite's own
 success check on held-out offline logs (exact for four tasks; block_stack is a measured proxy)."""
 
@@ -7,7 +7,7 @@ import pytest
 
 from harness.offline_logs import LogsSpec, load_or_make_logs
 from harness.registry import get_task
-from tasks.robosuite_goals import GOAL_SPACES, GoalView, _goals, make_goal_view, measure_agreement
+from tasks.robosuite.goals import GOAL_SPACES, GoalView, _goals, make_goal_view, measure_agreement
 
 # one clean expert episode per task, dataset seed 7 (the measurements in methods/HER.md use seed 0),
 # with a horizon that covers the expert's time to success plus some steps of holding it

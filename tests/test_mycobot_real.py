@@ -20,12 +20,12 @@ pytest.importorskip("pymycobot")
 
 from harness.errors import UserError  # noqa: E402
 from harness.registry import get_task  # noqa: E402
-from tasks.mycobot_arm import ArmStopped  # noqa: E402
-from tasks.mycobot_config import ENVELOPE_MM, load_config  # noqa: E402
+from tasks.mycobot.arm import ArmStopped  # noqa: E402
+from tasks.mycobot.config import ENVELOPE_MM, load_config  # noqa: E402
 from tests.cli_helpers import harness  # noqa: E402
 from tests.fake_mycobot import GET_COORDS, RELEASE_ALL_SERVOS, SEND_COORDS, SET_FRESH_MODE, SET_GRIPPER_VALUE, STOP, FakeMyCobot  # noqa: E402
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "tasks" / "mycobot280.example.yaml"
+EXAMPLE = Path(__file__).resolve().parent.parent / "tasks" / "mycobot" / "mycobot280.example.yaml"
 HOME = [190.0, 0.0, 150.0, -180.0, 0.0, -45.0]
 
 
@@ -117,7 +117,7 @@ def test_expert_grasps_the_observed_target_and_the_detector_sees_it(env):
 
 
 def test_high_shelf_stages_follow_the_expert_and_success_is_the_operators_key(arm_config):
-    from tasks.mycobot_env import OperatorSignal
+    from tasks.mycobot.env import OperatorSignal
 
     read_end, write_end = os.pipe()
     with os.fdopen(read_end) as keys:

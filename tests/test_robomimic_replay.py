@@ -40,7 +40,7 @@ def logs(tmp_path_factory):
 
 @pytest.mark.parametrize("name", TASKS)
 def test_every_demo_replays_from_its_model_file_and_first_state(logs, name):
-    from tasks.robosuite_replay import make_env_from_args, replay_demo
+    from tasks.robosuite.replay import make_env_from_args, replay_demo
 
     with h5py.File(logs[name], "r") as f:
         env = make_env_from_args(json.loads(f["data"].attrs["env_args"]))

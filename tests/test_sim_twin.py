@@ -1,4 +1,4 @@
-"""The simulated Target Grasp twin (tasks/twin_env.py): the task contract, the IK tracking of
+"""The simulated Target Grasp twin (tasks/twin/env.py): the task contract, the IK tracking of
 end-effector deltas, and the scripted expert's success."""
 
 from __future__ import annotations
@@ -118,7 +118,7 @@ def test_rgb_variant_sees_the_wrist_camera_not_the_objects_state():
     task = get_task("target_grasp_rgb")
     env = task.make_env(10)
     try:
-        assert env.obs_keys == ("ee_pos", "ee_rot", "gripper", "joint_angles", "task", "image")  # tasks/mycobot_env.py's order
+        assert env.obs_keys == ("ee_pos", "ee_rot", "gripper", "joint_angles", "task", "image")  # tasks/mycobot/env.py's order
         assert task.image_shape == (3, 128, 128) and env.image_offset == 3 + 6 + 1 + 6 + 3
         obs, _ = env.reset(seed=3)
         assert obs.shape == env.observation_space.shape == (env.image_offset + 3 * 128 * 128,)

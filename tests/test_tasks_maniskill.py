@@ -3,7 +3,7 @@ stage labels), RGB-D observations, the one-line failures (no Vulkan device, miss
 offline logs of pick_cube and smoke runs through the CLI (bc and e2dt on state, dt on rgbd).
 
 Outside CI the module is skipped when ManiSkill is not installed or no Vulkan device is usable
-(see tasks/MANISKILL.md for the one system step); in CI (CI=true) that is a failure instead.
+(see tasks/maniskill/README.md for the one system step); in CI (CI=true) that is a failure instead.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def _require_maniskill() -> None:
     from harness.errors import UserError
 
     try:
-        from tasks.maniskill_env import check_vulkan, import_maniskill
+        from tasks.maniskill.env import check_vulkan, import_maniskill
 
         import_maniskill()
         check_vulkan()
@@ -40,7 +40,7 @@ _require_maniskill()
 from harness.errors import UserError  # noqa: E402
 from harness.offline_logs import LogsSpec, load_or_make_logs  # noqa: E402
 from harness.registry import get_task  # noqa: E402
-from tasks.maniskill_env import missing_assets  # noqa: E402
+from tasks.maniskill.env import missing_assets  # noqa: E402
 
 
 def _cli(args: list[str], env: dict[str, str] | None = None) -> subprocess.Popen:
@@ -326,7 +326,7 @@ def test_batched_env_of_one_matches_the_single_env(task_name, steps):
     holds many scenes) with a batch of one on the CPU backend: the same observations, rewards,
     truncation, success and batched stage labels as ManiSkillEnv along the scripted expert's
     episode; after the horizon the next step resets the batch (NEXT_STEP autoreset)."""
-    from tasks.maniskill_vector_env import ManiSkillVectorEnv
+    from tasks.maniskill.vector_env import ManiSkillVectorEnv
 
     task = get_task(task_name)
     single = task.make_env(steps, **task.sim_options("cpu", "auto"))

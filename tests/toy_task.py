@@ -132,7 +132,7 @@ ToyReachTask.obs_variants = {"state": "toy_reach", "rgbd": "toy_reach_rgbd"}
 def toy_goal_view(self, env):
     """A goal view for the toy task (goal = the point's target, a 0.1 box around it: a proxy of its
     0.1 radius), so HER's resume is tested in-process in seconds."""
-    from tasks.robosuite_goals import GoalSpace, GoalView
+    from tasks.robosuite.goals import GoalSpace, GoalView
 
     tol = np.full(2, 0.1, np.float32)
     space = GoalSpace("toy_reach", lambda o: np.asarray(o, np.float32)[..., 2:4].copy(), lambda o: np.asarray(o, np.float32)[..., 0:2].copy(), -tol, tol, False, ("x", "y"))

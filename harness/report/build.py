@@ -117,6 +117,7 @@ def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskSt
     """Tables I and II, Table III, the ManiSkill figure, and the tasks in none of the paper's tables."""
     section = "The paper's tables"
     variants = TaskStats(variant_scores(main), opts.reps)
+    # tasks/REAL.md is now a pointer to tasks/mycobot/README.md (#29); the committed reports carry this text, so it stays
     for suite, sentence in (
         (TABLE_I, "RoboSuite: mean final success (%) over seeds per method and task, with [low, high] its 95% stratified-bootstrap CI; bold marks the best mean per task."),
         (TABLE_II, "Real-robot tasks, **sim twin** (tasks/REAL.md: a MuJoCo myCobot 280 model, not the real arm): mean final success (%) over seeds per method and task, with [low, high] its 95% stratified-bootstrap CI; bold marks the best mean per task. Beside the paper's real-arm numbers these compare a simulation with hardware."),

@@ -88,7 +88,7 @@ TABLE_I = SuiteTable(
     (TaskColumn("block_stack", "BlockStack"), TaskColumn("nut_assembly", "NutAsm"), TaskColumn("door_open", "DoorOpen"), TaskColumn("pick_place", "PickPlace")),
 )
 # Table II's tasks exist twice: as simulated twins (`high_shelf`, `stacking`, `target_grasp`: a MuJoCo
-# myCobot 280 model, labelled "sim twin") and on the real arm (`<task>_real`, tasks/REAL.md). Their
+# myCobot 280 model, labelled "sim twin") and on the real arm (`<task>_real`, tasks/mycobot/README.md). Their
 # rows are never mixed: each has its own table, both beside the paper's Table II under --compare-paper.
 TABLE_II = SuiteTable(
     "table2_real_robot",

@@ -1,5 +1,5 @@
 # SAC + hindsight experience relabelling (stable-baselines3 HerReplayBuffer) on the task's
-# goal-conditioned view: dict observations, sparse goal reward 0 / -1 (tasks/robosuite_goals.py).
+# goal-conditioned view: dict observations, sparse goal reward 0 / -1 (tasks/robosuite/goals.py).
 # Same network, optimiser and replay as sac.yaml, plus the relabelling (methods/HER.md).
 defaults:
   net_arch: [256, 256]         # actor and critic hidden layers
