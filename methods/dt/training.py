@@ -17,12 +17,12 @@ from harness.method_api import Method, TrainContext
 from harness.method_config import require, require_int, require_number
 from harness.run_profile import section
 from methods.dt.action_loss import ACTION_LOSSES
+from methods.dt.batch import SampledBatch, seed_sequence
 from methods.dt.exploration import RolloutExploration, check_exploration_config
 from methods.dt.heldout_probe import PreSuccessProbe, heldout_indices
 from methods.dt.learner import DTLearner, UpdateStats, shape_from_config
 from methods.dt.policy import DTPolicy, target_return
 from methods.dt.replay import ReplayBuffer
-from methods.dt.sampling.sampler_api import SampledBatch, seed_sequence
 from methods.dt.weight_average import WeightAverage
 from methods.obs_encoder import image_size
 from methods.obs_normalizer import ObsNormalizer

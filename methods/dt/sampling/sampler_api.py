@@ -7,29 +7,18 @@ priorities, a lagged target net, ...), all of which go into the run's checkpoint
 
 from __future__ import annotations
 
-import zlib
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from methods.dt.batch import SampledBatch, seed_sequence
 from methods.dt.learner import DTLearner, UpdateStats
 from methods.dt.replay import BufferChange, ReplayBuffer, WindowBatch
 
 SelectionLogger = Callable[..., None]
 
-
-@dataclass
-class SampledBatch:
-    ids: np.ndarray  # [B] global window ids into the buffer
-    weights: np.ndarray  # [B] importance weights ω, Σ = 1
-    from_selected: np.ndarray | None = None  # [B] bool: drawn from the selected subset Y (mixed replay)
-
-
-def seed_sequence(seed: int, stream: str) -> np.random.Generator:
-    """A Generator for one named random stream of a run (independent of the other streams)."""
-    return np.random.default_rng([int(seed), zlib.crc32(stream.encode())])
+__all__ = ["ExperienceSampler", "SampledBatch", "SelectionLogger", "seed_sequence"]  # SampledBatch, seed_sequence: methods/dt/batch.py
 
 
 class ExperienceSampler:
