@@ -7,7 +7,7 @@ The policy is the budget's DT (the e2dt config of `budget`; an untrained model a
 trained one as far as time goes), deterministic, with the evaluation's target return. The same
 `episodes` evaluation seeds run
 
-- `one by one`: today's evaluator (harness.evaluation.evaluate), one forward per env step; the
+- `one by one`: today's evaluator (harness.protocol.evaluation.evaluate), one forward per env step; the
   time inside env.step there is the *raw simulator step time* of these steps;
 - `batched, N eval worker(s)` for each N of `eval_workers`: the batched evaluator over the vector
   the harness would build (N = 1: SyncVectorEnv; N > 1: AsyncVectorEnv, one subprocess per
@@ -32,12 +32,12 @@ import numpy as np
 import torch
 from rich.table import Table
 
-from harness.budget import get_budget
-from harness.evaluation import run_episode
 from harness.method_config import resolve_config
+from harness.protocol.budget import get_budget
+from harness.protocol.evaluation import run_episode
+from harness.protocol.vector_evaluation import eval_width, make_eval_vector_env, run_episodes_batched
 from harness.registry import get_task, register_benchmark
 from harness.run_profile import profiling
-from harness.vector_evaluation import eval_width, make_eval_vector_env, run_episodes_batched
 
 
 def _dt_policy(task_name: str, budget_name: str, obs_dim: int, act_dim: int, horizon: int) -> Any:

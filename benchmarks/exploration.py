@@ -26,15 +26,15 @@ import numpy as np
 import torch
 from rich.table import Table
 
-from harness.budget import get_budget
+from harness.logs.cache import default_data_dir
 from harness.method_api import TRAIN_RESET_SEED_BASE, TaskInfo, TrainContext
 from harness.method_config import resolve_config
-from harness.offline_logs import default_data_dir
+from harness.protocol.budget import get_budget
+from harness.protocol.spec import RunSpec, parse_seeds
+from harness.protocol.vector_evaluation import make_eval_vector_env
+from harness.records.store import RunStore
 from harness.registry import get_task, register_benchmark
 from harness.runner import load_run_dataset
-from harness.spec import RunSpec, parse_seeds
-from harness.store import RunStore
-from harness.vector_evaluation import make_eval_vector_env
 
 ARM = [1.0] * 6 + [0.0]  # robosuite / ManiSkill OSC: 6 arm dimensions, then the gripper
 

@@ -12,8 +12,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from harness.budget import get_budget
-from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs
+from harness.logs.cache import LogsSpec, default_data_dir, load_or_make_logs
+from harness.protocol.budget import get_budget
 from harness.registry import get_task, register_benchmark
 from tasks.robosuite.goals import GOAL_SPACES, measure_agreement
 

@@ -40,9 +40,9 @@ def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
 
 
 def _micro(task_name: str, budget_name: str, seed: int, repeats: int, data_dir: Path, device: str, overrides: tuple) -> tuple[str, dict[str, float]]:
-    from harness.budget import get_budget
+    from harness.logs.cache import LogsSpec, load_or_make_logs
     from harness.method_config import resolve_config
-    from harness.offline_logs import LogsSpec, load_or_make_logs
+    from harness.protocol.budget import get_budget
     from harness.registry import get_task
     from methods.dt.learner import DTLearner, shape_from_config
     from methods.dt.sampling.e2dt_sampler import E2DTSampler
@@ -98,8 +98,8 @@ def _micro(task_name: str, budget_name: str, seed: int, repeats: int, data_dir: 
 def _share(task_name: str, budget_name: str, seed: int, results: Path, data_dir: Path, device: str, overrides: tuple) -> str:
     import pandas as pd
 
+    from harness.protocol.spec import RunSpec
     from harness.runner import run_one
-    from harness.spec import RunSpec
 
     started = time.perf_counter()
     outcome = run_one(RunSpec("e2dt", task_name, seed, budget_name, overrides), results, data_dir, device=device, command="harness bench sampler", show_progress=False)
@@ -141,8 +141,8 @@ def run(
     overrides: list[str] | None = None,
 ) -> dict[str, Any]:
     """Print the refresh-cost table (and, with run=true, the share-of-run table); return the numbers."""
+    from harness.logs.cache import default_data_dir
     from harness.method_config import parse_overrides
-    from harness.offline_logs import default_data_dir
     from harness.runner import resolve_device
 
     device = resolve_device(device)

@@ -23,9 +23,9 @@ from harness.registry import register_benchmark
 
 
 def cycle(task_name: str, budget_name: str, seed: int, data_dir: Path, device: str, overrides: list[tuple[str, Any]]) -> dict[str, float]:
-    from harness.budget import get_budget
+    from harness.logs.cache import LogsSpec, load_or_make_logs
     from harness.method_config import resolve_config
-    from harness.offline_logs import LogsSpec, load_or_make_logs
+    from harness.protocol.budget import get_budget
     from harness.registry import get_task
     from methods.synther.diffusion import DiffusionSettings, TransitionDiffusion
     from methods.synther.fidelity import fidelity
@@ -62,8 +62,8 @@ def run(
     overrides: list[str] | None = None,
 ) -> list[dict[str, float]]:
     """Print one row per repeat: cycle cost (train, sample, total seconds) and fidelity; return them."""
+    from harness.logs.cache import default_data_dir
     from harness.method_config import parse_overrides
-    from harness.offline_logs import default_data_dir
     from harness.runner import resolve_device
 
     device = resolve_device(device)

@@ -23,7 +23,7 @@ err_console = Console(stderr=True)
 def _print_version(value: bool) -> None:
     if value:
         from harness import __version__
-        from harness.git_info import harness_commit
+        from harness.records.git_info import harness_commit
 
         typer.echo(f"harness {__version__} (git {harness_commit()})")
         raise typer.Exit()
@@ -39,9 +39,9 @@ def _root(
 @app.command("list")
 def list_command() -> None:
     """Print the registered methods, tasks and budget profiles."""
-    from harness.budget import load_budgets
-    from harness.console_tables import name_table, transposed_table
+    from harness.console.tables import name_table, transposed_table
     from harness.method_config import default_config
+    from harness.protocol.budget import load_budgets
     from harness.registry import get_method, get_task, method_names, task_names
 
     rows = []
@@ -81,8 +81,8 @@ def data_command(
     force: Annotated[bool, typer.Option(help="regenerate even if cached")] = False,
 ) -> None:
     """Make (or show) a task's shared offline logs and print their make-up."""
-    from harness.budget import get_budget
-    from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs
+    from harness.logs.cache import LogsSpec, default_data_dir, load_or_make_logs
+    from harness.protocol.budget import get_budget
     from harness.registry import get_task, task_name_for_obs_mode
 
     task_obj = get_task(task_name_for_obs_mode(task, obs_mode))
@@ -137,13 +137,13 @@ def run_command(
     profile: Annotated[bool, typer.Option("--profile", help="time each part of every run: a table, and profile.json in the run folder")] = False,
 ) -> None:
     """Run method(s) x task(s) x seed(s): offline pretraining, online finetuning, evaluations."""
-    from harness.device_options import DeviceOptions
     from harness.jobs import expand_jobs, job_states
     from harness.launch import SlurmOptions, check_launcher, launch_jobs, print_outcomes
     from harness.launch.eval_workers import parse_eval_workers
     from harness.launch.ray_launcher import check_ray_gpus
+    from harness.protocol.device_options import DeviceOptions
+    from harness.records.writable import check_writable
     from harness.runner import check_resumes, preflight, resolve_device
-    from harness.writable import check_writable
 
     if seed is not None and seeds is not None:
         raise UserError("give --seed or --seeds, not both")
@@ -166,7 +166,7 @@ def run_command(
     if dataset is not None and not dataset.exists():
         raise UserError(f"--dataset {dataset}: no such file")
     if dry_run:
-        from harness.console_tables import name_table
+        from harness.console.tables import name_table
 
         rows = [[escape(spec.run_id), state] for spec, state in job_states(specs, results)]
         console.print(name_table(f"{len(specs)} job(s) in {results}", "run id", ("state",), rows, console.width))
@@ -189,7 +189,7 @@ def run_command(
         from harness.run_profile import print_profiles
 
         print_profiles(console, [o.folder for o in outcomes if o.state == DONE_NOW and o.folder])
-    from harness.reference_context import context_lines
+    from harness.report.reference_context import context_lines
 
     for line in context_lines(outcomes):
         console.print(line, soft_wrap=True, highlight=False)
@@ -209,8 +209,8 @@ def device_line(specs: list, results: Path, launcher: str, workers: int | None, 
     """The run's first line: the device the jobs resolve to (and why), determinism, threads, sim backend."""
     import torch
 
-    from harness.determinism import resolve_deterministic
     from harness.launch.grid import job_threads
+    from harness.protocol.determinism import resolve_deterministic
     from harness.runner import resolve_device
 
     n_threads = job_threads(specs, results, launcher, workers, slurm, ray_cpus, threads)  # type: ignore[arg-type]
@@ -241,7 +241,7 @@ def export_command(
     only: Annotated[str | None, typer.Option(help="only run ids starting with these prefixes, comma-separated (e.g. medium/nut_assembly)")] = None,
 ) -> None:
     """Copy finished runs' small records (spec, config, status, eval/train/selection CSVs, summary; no checkpoints) to another results folder."""
-    from harness.record_export import export_records
+    from harness.records.export import export_records
 
     copied = export_records(results, to, [p for p in (only or "").split(",") if p] or None)
     console.print(f"exported {len(copied)} finished run(s) to {to}")
@@ -277,8 +277,8 @@ def bench_command(
         raise UserError(f"bench {name}: {exc}") from None
 
 
+from harness.records.cli import status_command  # noqa: E402
 from harness.report.cli import report_command  # noqa: E402
-from harness.run_status_cli import status_command  # noqa: E402
 from harness.sweep.cli import sweep_command  # noqa: E402  (light: optuna loads only when a sweep runs)
 
 app.command("sweep")(sweep_command)
@@ -289,7 +289,7 @@ app.command("status")(status_command)
 def main(argv: list[str] | None = None) -> None:
     """The `harness` console script. Every failure a user causes (a bad name, an unknown option,
     a bad type) is one line on stderr with exit code 2; Ctrl-C exits 130."""
-    from harness.cli_usage import usage_error_line, usage_error_types, with_plain_help
+    from harness.console.usage import usage_error_line, usage_error_types, with_plain_help
 
     args = list(sys.argv[1:] if argv is None else argv)
     command = with_plain_help(typer.main.get_command(app))

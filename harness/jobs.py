@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from harness.budget import get_budget
-from harness.episode_end import check_episode_end
 from harness.errors import UserError, UserErrors
 from harness.method_config import parse_overrides, resolve_config
+from harness.protocol.budget import get_budget
+from harness.protocol.episode_end import check_episode_end
+from harness.protocol.spec import RunSpec, parse_seeds
+from harness.records.store import RunStore
 from harness.registry import get_method, get_task, task_name_for_obs_mode, task_names
-from harness.spec import RunSpec, parse_seeds
-from harness.store import RunStore
 from harness.task_api import offers_view
 
 

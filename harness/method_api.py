@@ -28,18 +28,18 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from harness.budget import Budget
-from harness.csv_log import CsvLog
 from harness.dataset import OfflineDataset
-from harness.episode_end import EpisodeEnd
-from harness.evaluation import Policy
 from harness.primitive_view import PrimitiveView
-from harness.rng_state import capture_rng_state, restore_rng_state
+from harness.protocol.budget import Budget
+from harness.protocol.episode_end import EpisodeEnd
+from harness.protocol.evaluation import Policy
+from harness.protocol.rng_state import capture_rng_state, restore_rng_state
+from harness.protocol.spec import RunSpec
+from harness.protocol.vector_evaluation import Evaluator
+from harness.records.csv_log import CsvLog
+from harness.records.store import RunFolder
+from harness.records.tensorboard_log import ScalarWriter
 from harness.run_profile import section
-from harness.spec import RunSpec
-from harness.store import RunFolder
-from harness.tensorboard_log import ScalarWriter
-from harness.vector_evaluation import Evaluator
 
 TRAIN_RESET_SEED_BASE = 1_000_000  # training episode j of run seed s resets with base * (s + 1) + j
 
@@ -67,7 +67,7 @@ class TaskInfo:
 
 class CountingEnv(gym.Wrapper):
     """The training env: counts online env steps, enforces the budget, seeds resets, and ends
-    episodes as the protocol does (harness/episode_end.py): with the budget's `end_on_success`,
+    episodes as the protocol does (harness/protocol/episode_end.py): with the budget's `end_on_success`,
     the first step with info["success"] returns terminated=True (its reward with the budget's
     success credit), and a step after it before reset() raises RuntimeError."""
 

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 from harness.errors import UserError, unknown_choice
+from harness.plugins import default_imports, import_modules
 
 T = TypeVar("T")
 
@@ -62,8 +63,6 @@ def discover() -> None:
     _discovered = True
     for package in ("methods", "tasks", "benchmarks"):
         importlib.import_module(package)
-    from harness.launch.job_file import default_imports, import_modules
-
     import_modules(default_imports())  # plugins ($HARNESS_IMPORTS), as every worker imports them
 
 

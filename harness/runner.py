@@ -18,28 +18,28 @@ import numpy as np
 import torch
 from rich.progress import Progress
 
-from harness.atomic_files import write_json_atomic
-from harness.budget import Budget, get_budget
+from harness.console.progress import progress_bar
 from harness.dataset import OfflineDataset
-from harness.determinism import apply_determinism, resolve_deterministic
-from harness.device_options import DEVICES, DeviceOptions
-from harness.device_segments import check_resume, new_segment, recorded_segments
-from harness.episode_end import EpisodeEnd, check_episode_end, end_trajectories
 from harness.errors import UserError
-from harness.git_info import harness_commit
 from harness.jobs import check_task_views
+from harness.logs.cache import LogsSpec, default_data_dir, load_or_make_logs, load_user_logs
 from harness.method_api import TaskInfo, TrainContext
 from harness.method_config import resolve_config
-from harness.offline_logs import LogsSpec, default_data_dir, load_or_make_logs, load_user_logs
-from harness.progress import progress_bar
+from harness.protocol.budget import Budget, get_budget
+from harness.protocol.determinism import apply_determinism, resolve_deterministic
+from harness.protocol.device_options import DEVICES, DeviceOptions
+from harness.protocol.episode_end import EpisodeEnd, check_episode_end, end_trajectories
+from harness.protocol.rng_state import seed_everything
+from harness.protocol.spec import RunSpec
+from harness.protocol.vector_evaluation import make_eval_vector_env
+from harness.records.atomic_files import write_json_atomic
+from harness.records.device_segments import check_resume, new_segment, recorded_segments
+from harness.records.git_info import harness_commit
+from harness.records.simulator_log import route_mujoco_log
+from harness.records.store import DONE, PARTIAL, RUNNING, RunFolder, RunStore
 from harness.registry import get_method, get_task
-from harness.rng_state import seed_everything
 from harness.run_profile import profiling, section
-from harness.simulator_log import route_mujoco_log
-from harness.spec import RunSpec
-from harness.store import DONE, PARTIAL, RUNNING, RunFolder, RunStore
 from harness.task_api import Task
-from harness.vector_evaluation import make_eval_vector_env
 
 
 @dataclass
@@ -94,7 +94,7 @@ def load_run_dataset(task: Task, budget: Budget, data_dir: Path | None, dataset_
     """The run's offline logs: the user's file (checked against the task's spaces), or the
     task's shared logs for this budget, made first if they are not cached yet; under the
     budget's episode end (with `end_on_success`, each trajectory cut after its first success,
-    with the success credit: harness/episode_end.py). The files on disk are recorded to the
+    with the success credit: harness/protocol/episode_end.py). The files on disk are recorded to the
     horizon and shared by runs with and without `end_on_success`; only what the run loads is cut."""
     check_episode_end(budget, task)
     horizon = budget.horizon_for(task.name, task.default_horizon)
@@ -256,7 +256,7 @@ def _open_run_folder(
     """Under the folder's lock: resume a partial run that has a checkpoint (else wipe it), write
     spec.json and config.json, and mark the run as running, with this process's device segment.
     Returns whether it resumes and the log lines about a device change. A resume on another
-    device or sim backend raises UserError before anything is written (harness/device_segments.py)."""
+    device or sim backend raises UserError before anything is written (harness/records/device_segments.py)."""
     resuming = state == PARTIAL and folder.load_checkpoint() is not None
     previous_segments = recorded_segments(folder) if resuming else []
     notes = check_resume(spec.run_id, previous_segments, segment, allow_device_change)

@@ -11,7 +11,7 @@ A task is registered with `@register_task(name)` on a `Task` subclass. Its envir
 - `truncated=True` at the horizon given to `make_env`; `terminated` is False unless the
   task has a real terminal state (success does not end an episode: the protocol measures
   both `success_once` and `success_at_end`; a budget with `end_on_success` ends episodes at
-  their first success in the harness, around the task's env: harness/episode_end.py);
+  their first success in the harness, around the task's env: harness/protocol/episode_end.py);
 - `env.unwrapped.get_state() -> np.ndarray`: the flattened simulator state (stored as
   `states` in the offline logs, as robomimic does).
 """
@@ -78,7 +78,7 @@ class Task(abc.ABC):
         None (the default): the harness then builds gymnasium's Sync/AsyncVectorEnv over
         `make_env`. Each sub-env must follow the env contract above, reset with its own seed from
         `reset(seed=[...])`, report `info["success"]`/`info["stage"]` per sub-env and end each
-        episode at its own horizon (harness/vector_evaluation.py; the evaluator itself ends an
+        episode at its own horizon (harness/protocol/vector_evaluation.py; the evaluator itself ends an
         episode at its first success when the budget has `end_on_success`)."""
         return None
 

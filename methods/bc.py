@@ -14,8 +14,8 @@ from torch import nn
 from harness.dataset import Trajectory
 from harness.method_api import Method, TrainContext
 from harness.method_config import require, require_int, require_number
+from harness.protocol.vector_evaluation import StatelessEpisodes
 from harness.registry import register_method
-from harness.vector_evaluation import StatelessEpisodes
 from methods.obs_encoder import ImageObsEncoder, image_size
 from methods.obs_normalizer import ObsNormalizer
 

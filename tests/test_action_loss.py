@@ -8,8 +8,8 @@ import torch
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 from harness.method_config import resolve_config
+from harness.protocol.spec import RunSpec
 from harness.runner import run_one
-from harness.spec import RunSpec
 from methods.dt.action_loss import ACTION_LOSSES, log_std_range, per_dim_nll, step_loss
 from methods.dt.heldout_probe import PreSuccessProbe, heldout_indices
 from methods.dt.learner import DTLearner, shape_from_config

@@ -103,8 +103,8 @@ def test_a_resume_on_another_device_is_refused_in_one_line_unless_allowed(refere
     the launch (the CLI) and under the run's lock (the runner, what Slurm and Ray jobs hit);
     with --allow-device-change it resumes and keeps both segments."""
     from harness.errors import UserError
+    from harness.protocol.spec import RunSpec
     from harness.runner import run_one
-    from harness.spec import RunSpec
 
     _, data = reference
     results = tmp_path / "results"

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import torch
 
-from harness.determinism import apply_determinism, resolve_deterministic
 from harness.errors import UserError
 from harness.launch.ray_launcher import ray_gpus_for, remote_options
 from harness.launch.slurm import SlurmOptions, check_slurm_device
 from harness.launch.threads_per_job import threads_per_job
-from harness.rng_state import capture_rng_state, restore_rng_state, seed_everything
+from harness.protocol.determinism import apply_determinism, resolve_deterministic
+from harness.protocol.rng_state import capture_rng_state, restore_rng_state, seed_everything
 
 
 def _draws() -> list:

@@ -10,8 +10,8 @@ import pytest
 import torch
 
 from harness.errors import UserError
+from harness.protocol.spec import RunSpec
 from harness.runner import run_one
-from harness.spec import RunSpec
 from methods.dt.exploration import RolloutExploration
 from methods.dt.learner import DTLearner
 from methods.dt.model import DTShape

@@ -4,9 +4,9 @@ selection records as an uninterrupted run (mirrors tests/test_store.py's bc cras
 import pandas as pd
 import pytest
 
+from harness.protocol.spec import RunSpec
+from harness.records.store import PARTIAL, RunStore
 from harness.runner import run_one
-from harness.spec import RunSpec
-from harness.store import PARTIAL, RunStore
 from tests.crash_helpers import killed_after_evaluation
 
 TIMING_COLUMNS = ["wall_s", "eval_wall_s", "embed_s", "uncertainty_s", "quality_s", "dpp_s", "refresh_s"]

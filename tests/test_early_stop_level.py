@@ -10,9 +10,9 @@ import os
 import numpy as np
 import pytest
 
-from harness.budget import get_budget
-from harness.offline_logs import LogsSpec, load_or_make_logs
-from harness.quality_levels import EARLY_STOP_DWELL
+from harness.logs.cache import LogsSpec, load_or_make_logs
+from harness.protocol.budget import get_budget
+from harness.protocol.quality_levels import EARLY_STOP_DWELL
 from harness.registry import get_task
 
 if os.environ.get("CI") != "true":

@@ -20,19 +20,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import harness.budget
+import harness.protocol.budget
 from harness import registry, runner
-from harness.budget import get_budget, load_budgets
 from harness.cli import main
-from harness.episode_end import EpisodeEnd
 from harness.errors import UserError
-from harness.evaluation import evaluate
+from harness.logs.cache import LogsSpec
 from harness.method_api import Method, TrainContext
-from harness.offline_logs import LogsSpec
+from harness.protocol.budget import get_budget, load_budgets
+from harness.protocol.episode_end import EpisodeEnd
+from harness.protocol.evaluation import evaluate
+from harness.protocol.spec import RunSpec
+from harness.protocol.vector_evaluation import StatelessEpisodes, evaluate_batched, make_eval_vector_env
 from harness.runner import load_run_dataset, run_one
-from harness.spec import RunSpec
 from harness.task_api import Task
-from harness.vector_evaluation import StatelessEpisodes, evaluate_batched, make_eval_vector_env
 
 SMOKE = get_budget("smoke")  # horizon 40; 80 online env steps; evaluations at 0, 40, 80 with 2 episodes (seeds 100000, 100001)
 H = SMOKE.horizon
@@ -181,17 +181,17 @@ def with_smoke(monkeypatch, **changes) -> None:
     """The smoke profile with `changes`, for everything that looks budgets up in this process
     (a budget built in code: budgets.yaml stays the protocol)."""
     profiles = load_budgets() | {"smoke": SMOKE.with_fields(**changes)}
-    monkeypatch.setattr(harness.budget, "load_budgets", lambda text=None: profiles)
+    monkeypatch.setattr(harness.protocol.budget, "load_budgets", lambda text=None: profiles)
 
 
 def _evaluations(kind: str, end: EpisodeEnd | None) -> tuple[list[dict], dict]:
     """Per-episode metrics and act counts of one evaluator over EVAL_SEEDS (2 sub-envs: 2 waves)."""
-    from harness.vector_evaluation import run_episodes_batched
+    from harness.protocol.vector_evaluation import run_episodes_batched
 
     task = ScriptedOwnVectorTask() if kind == "own vector" else ScriptedTask()
     end = end or EpisodeEnd()
     if kind == "one by one":
-        from harness.evaluation import run_episode
+        from harness.protocol.evaluation import run_episode
 
         env = task.make_env(H)
         episodes, acts = [], []
@@ -348,13 +348,13 @@ def test_bad_values_are_one_line_errors_from_the_yaml_and_from_code(changes, mes
     with pytest.raises(UserError) as raised:
         SMOKE.with_fields(**changes)
     assert message in str(raised.value) and "\n" not in str(raised.value)
-    text = harness.budget.resources.files("harness").joinpath("budgets.yaml").read_text()
+    text = harness.protocol.budget.resources.files("harness.protocol").joinpath("budgets.yaml").read_text()
     smoke_end = "  horizon: 40\n  end_on_success: false\n  success_credit: none\n"
     assert smoke_end in text
     yaml_values = {"end_on_success": "false", "success_credit": "none"} | {k: ("true" if v is True else str(v)) for k, v in changes.items()}
     changed = text.replace(smoke_end, f"  horizon: 40\n  end_on_success: {yaml_values['end_on_success']}\n  success_credit: {yaml_values['success_credit']}\n")
-    original = harness.budget.load_budgets
-    monkeypatch.setattr(harness.budget, "load_budgets", lambda text=None: original(changed))
+    original = harness.protocol.budget.load_budgets
+    monkeypatch.setattr(harness.protocol.budget, "load_budgets", lambda text=None: original(changed))
     results = tmp_path / "results"
     with pytest.raises(SystemExit) as exited:
         main(["run", "--method", "bc", "--task", ScriptedTask.name, "--budget", "smoke", "--results", str(results), "--data-dir", str(tmp_path / "data"), "--device", "cpu"])

@@ -5,7 +5,7 @@ success check on held-out offline logs (exact for four tasks; block_stack is a m
 import numpy as np
 import pytest
 
-from harness.offline_logs import LogsSpec, load_or_make_logs
+from harness.logs.cache import LogsSpec, load_or_make_logs
 from harness.registry import get_task
 from tasks.robosuite.goals import GOAL_SPACES, GoalView, _goals, make_goal_view, measure_agreement
 

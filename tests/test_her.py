@@ -8,9 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from harness.protocol.spec import RunSpec
+from harness.records.store import PARTIAL, RunStore
 from harness.runner import run_one
-from harness.spec import RunSpec
-from harness.store import PARTIAL, RunStore
 from tests.cli_helpers import harness
 from tests.crash_helpers import killable_harness, killed_after_evaluation
 
@@ -70,8 +70,8 @@ def test_her_replay_holds_the_logs_as_goal_episodes_with_consistent_relabelling(
     from stable_baselines3 import SAC, HerReplayBuffer
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from harness.budget import get_budget
-    from harness.offline_logs import LogsSpec, load_or_make_logs
+    from harness.logs.cache import LogsSpec, load_or_make_logs
+    from harness.protocol.budget import get_budget
     from harness.registry import get_task
     from methods.her.sb3_run import load_offline_logs
 
@@ -111,8 +111,8 @@ def _lift_args(method, results, data):
 
 @pytest.fixture(scope="module")
 def lift_data(tmp_path_factory):
-    from harness.budget import get_budget
-    from harness.offline_logs import LogsSpec, load_or_make_logs
+    from harness.logs.cache import LogsSpec, load_or_make_logs
+    from harness.protocol.budget import get_budget
     from harness.registry import get_task
 
     data = tmp_path_factory.mktemp("her_lift_data")

@@ -11,8 +11,8 @@ import torch
 
 from harness.errors import UserError
 from harness.jobs import expand_jobs
+from harness.protocol.spec import RunSpec
 from harness.runner import run_one
-from harness.spec import RunSpec
 from methods.dt.model import DecisionTransformer, DTShape
 from methods.obs_encoder import ImageObsEncoder, image_size, make_obs_encoder
 from methods.obs_normalizer import ObsNormalizer

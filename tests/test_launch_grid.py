@@ -11,8 +11,8 @@ from harness.launch import LAUNCHERS, check_launcher, launch_jobs
 from harness.launch.job_file import JobFile
 from harness.launch.job_file import main as job_file_main
 from harness.launch.slurm import SlurmOptions
-from harness.spec import RunSpec
-from harness.store import DONE, NEW
+from harness.protocol.spec import RunSpec
+from harness.records.store import DONE, NEW
 
 
 @pytest.fixture(autouse=True)

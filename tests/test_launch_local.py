@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from harness.launch import launch_jobs
-from harness.spec import RunSpec
-from harness.store import DONE, PARTIAL, RunStore
+from harness.protocol.spec import RunSpec
+from harness.records.store import DONE, PARTIAL, RunStore
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -45,7 +45,7 @@ INTERRUPTIBLE = """
 import json, sys
 import tests.toy_task
 from harness.launch import LaunchInterrupted, launch_jobs
-from harness.spec import RunSpec
+from harness.protocol.spec import RunSpec
 
 specs = [RunSpec("bc", "toy_reach", s, "quick", (("batch_size", 16), ("hidden", 16), ("updates_per_env_step", 0.05))) for s in (0, 1, 2)]
 try:

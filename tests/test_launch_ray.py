@@ -4,8 +4,8 @@ import pytest
 import torch
 
 from harness.launch import launch_jobs
-from harness.spec import RunSpec
-from harness.store import DONE, RunStore
+from harness.protocol.spec import RunSpec
+from harness.records.store import DONE, RunStore
 
 
 @pytest.fixture(autouse=True)

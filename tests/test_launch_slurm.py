@@ -10,8 +10,8 @@ import pytest
 from harness.launch import launch_jobs
 from harness.launch.job_file import JobFile
 from harness.launch.slurm import SlurmJob, SlurmOptions, make_executor
-from harness.spec import RunSpec
-from harness.store import DONE, RunStore
+from harness.protocol.spec import RunSpec
+from harness.records.store import DONE, RunStore
 
 
 @pytest.fixture(autouse=True)

@@ -14,12 +14,12 @@ import pandas as pd
 import pytest
 import torch
 
-from harness.budget import Budget
+from harness.logs.cache import LogsSpec, load_or_make_logs
 from harness.method_api import TaskInfo, TrainContext
-from harness.offline_logs import LogsSpec, load_or_make_logs
+from harness.protocol.budget import Budget
+from harness.protocol.spec import RunSpec
+from harness.records.store import RunStore
 from harness.registry import get_task
-from harness.spec import RunSpec
-from harness.store import RunStore
 from methods.maple.affordance import affordance_score
 from methods.maple.hybrid_sac import Batch, HybridSAC
 from methods.maple.primitives import MAX_STEPS, PRIMITIVES, PUSH_RANGE, REACHED, PrimitiveLibrary, to_workspace

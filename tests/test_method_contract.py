@@ -9,10 +9,10 @@ import sys
 import pandas as pd
 import pytest
 
+from harness.protocol.spec import RunSpec
+from harness.records.store import PARTIAL, RunStore
 from harness.registry import method_names
 from harness.runner import run_one
-from harness.spec import RunSpec
-from harness.store import PARTIAL, RunStore
 from tests.crash_helpers import killed_after_evaluation
 
 TIMINGS = ("wall_s", "eval_wall_s", "embed_s", "uncertainty_s", "quality_s", "dpp_s", "refresh_s", "diffusion_s", "sample_s")

@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 from harness.errors import UserError
+from harness.protocol.spec import RunSpec
 from harness.runner import run_one
-from harness.spec import RunSpec
 from methods.dt.sampling.selection_record import SELECTION_COLUMNS
 from methods.dt.training import TRAIN_COLUMNS
 

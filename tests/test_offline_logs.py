@@ -5,12 +5,12 @@ import h5py
 import numpy as np
 import pytest
 
-from harness.budget import get_budget
 from harness.errors import UserError
-from harness.offline_logs import LogsSpec, load_or_make_logs
-from harness.quality_levels import Corruptor, allocate_levels
+from harness.logs.cache import LogsSpec, load_or_make_logs
+from harness.logs.robomimic_hdf5 import checksum_path, read_dataset
+from harness.protocol.budget import get_budget
+from harness.protocol.quality_levels import Corruptor, allocate_levels
 from harness.registry import get_task
-from harness.robomimic_hdf5 import checksum_path, read_dataset
 
 
 @pytest.fixture
@@ -135,7 +135,7 @@ def test_early_stop_stops_on_reaching_its_critical_stage_and_holds_the_gripper()
 
 
 def test_wide_obs_keys_are_compressed(tmp_path):
-    from harness.robomimic_hdf5 import COMPRESS_KEYS_FROM, write_dataset
+    from harness.logs.robomimic_hdf5 import COMPRESS_KEYS_FROM, write_dataset
 
     width = COMPRESS_KEYS_FROM
     episode = {

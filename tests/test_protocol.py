@@ -19,12 +19,12 @@ import pandas as pd
 import pytest
 
 from harness import registry, runner
-from harness.budget import get_budget
-from harness.evaluation import evaluate, run_episode
 from harness.method_api import BudgetExhausted, Method, TrainContext
+from harness.protocol.budget import get_budget
+from harness.protocol.evaluation import evaluate, run_episode
+from harness.protocol.spec import RunSpec
+from harness.records.store import RunStore
 from harness.runner import run_one
-from harness.spec import RunSpec
-from harness.store import RunStore
 from harness.task_api import Task
 
 SMOKE = get_budget("smoke")  # 80 online env steps, evaluations at 0, 40, 80 with 2 episodes, horizon 40

@@ -184,9 +184,9 @@ def test_no_runs_and_several_budgets_are_user_errors(tmp_path):
 
 
 def test_report_over_real_smoke_runs_end_to_end(tmp_path):
+    from harness.protocol.spec import RunSpec
     from harness.registry import task_names
     from harness.runner import run_one
-    from harness.spec import RunSpec
 
     task = "lift" if "lift" in task_names() else "toy_reach"
     results, data = tmp_path / "results", tmp_path / "data"

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from harness.record_export import RECORD_FILES, export_records
-from harness.reference_context import context_line
+from harness.records.export import RECORD_FILES, export_records
 from harness.report.build import ReportOptions, build_report
 from harness.report.headline import verdict
 from harness.report.layout import method_label, method_order
+from harness.report.reference_context import context_line
 from harness.report.statistics import Estimate
 from tests.test_report_helpers import write_run
 

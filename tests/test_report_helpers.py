@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.atomic_files import write_json_atomic
-from harness.csv_log import CsvLog
-from harness.spec import RunSpec
-from harness.store import DONE, RunFolder, RunStore
+from harness.protocol.spec import RunSpec
+from harness.records.atomic_files import write_json_atomic
+from harness.records.csv_log import CsvLog
+from harness.records.store import DONE, RunFolder, RunStore
 
 EVAL_POINTS = (0, 1500, 3000)
 

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from harness.csv_log import CsvLog
+from harness.records.csv_log import CsvLog
 from harness.report.build import ReportOptions, build_report
 from harness.report.records import load_records, online_episodes
 from harness.report.statistics import mean_estimate

@@ -17,10 +17,10 @@ import h5py
 import numpy as np
 import pytest
 
-from harness.budget import get_budget
-from harness.offline_logs import LogsSpec, load_or_make_logs
+from harness.logs.cache import LogsSpec, load_or_make_logs
+from harness.logs.robomimic_hdf5 import read_dataset
+from harness.protocol.budget import get_budget
 from harness.registry import get_task
-from harness.robomimic_hdf5 import read_dataset
 
 IN_CI = os.environ.get("CI") == "true"
 if not IN_CI:

@@ -11,9 +11,9 @@ import pytest
 
 import tests.toy_task  # noqa: F401  (registers toy_reach)
 from harness.launch.eval_workers import cores_per_job, eval_workers_per_job
+from harness.protocol.spec import RunSpec
 from harness.run_profile import SECTIONS, RunProfile, profiling, section
 from harness.runner import PROFILE_FILE, run_one
-from harness.spec import RunSpec
 from tests.cli_helpers import harness
 
 TIME_COLUMNS = ("wall_s", "eval_wall_s", "embed_s", "uncertainty_s", "quality_s", "dpp_s", "refresh_s")

@@ -10,10 +10,10 @@ import shutil
 import pytest
 
 from harness.cli import main
-from harness.run_status import collect
+from harness.protocol.spec import RunSpec
+from harness.records.status import collect
+from harness.records.store import RunFolder
 from harness.runner import run_one
-from harness.spec import RunSpec
-from harness.store import RunFolder
 
 
 def _copy_as(results, source: RunFolder, seed: int) -> RunFolder:

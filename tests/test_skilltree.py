@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 import torch
 
-from harness.budget import get_budget
+from harness.protocol.budget import get_budget
 from harness.registry import get_task
 from harness.runner import load_run_dataset
 from methods.obs_normalizer import ObsNormalizer
@@ -168,7 +168,7 @@ def test_the_skill_model_uses_its_codebook_and_reconstructs_the_expert_on_lift_l
 
 
 def test_skilltree_records_fill_the_papers_skilltree_row_with_the_distilled_policy_beside_it(tmp_path):
-    from harness.atomic_files import write_json_atomic
+    from harness.records.atomic_files import write_json_atomic
     from harness.report.build import ReportOptions, build_report
     from tests.test_report_helpers import write_run
 

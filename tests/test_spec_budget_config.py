@@ -1,9 +1,9 @@
 import pytest
 
-from harness.budget import get_budget, load_budgets
 from harness.errors import UserError
 from harness.method_config import parse_overrides, resolve_config
-from harness.spec import RunSpec, parse_seeds
+from harness.protocol.budget import get_budget, load_budgets
+from harness.protocol.spec import RunSpec, parse_seeds
 
 
 def test_run_id_is_stable_and_readable():

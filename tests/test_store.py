@@ -3,12 +3,12 @@ import json
 import pandas as pd
 import pytest
 
-from harness.atomic_files import write_json_atomic
-from harness.csv_log import CsvLog
 from harness.errors import UserError
+from harness.protocol.spec import RunSpec
+from harness.records.atomic_files import write_json_atomic
+from harness.records.csv_log import CsvLog
+from harness.records.store import DONE, NEW, PARTIAL, RunFolder, RunStore
 from harness.runner import run_one
-from harness.spec import RunSpec
-from harness.store import DONE, NEW, PARTIAL, RunFolder, RunStore
 from tests.crash_helpers import killed_after_evaluation
 
 

@@ -13,13 +13,13 @@ import pytest
 
 from harness import runner
 from harness.errors import UserError
-from harness.offline_logs import LogsSpec, load_or_make_logs
+from harness.logs.cache import LogsSpec, load_or_make_logs
+from harness.logs.robomimic_hdf5 import checksum_path, file_sha256, read_dataset
+from harness.protocol.spec import RunSpec
+from harness.records.simulator_log import route_mujoco_log
+from harness.records.store import DONE, PARTIAL, RunStore
 from harness.registry import get_task
-from harness.robomimic_hdf5 import checksum_path, file_sha256, read_dataset
 from harness.runner import run_one
-from harness.simulator_log import route_mujoco_log
-from harness.spec import RunSpec
-from harness.store import DONE, PARTIAL, RunStore
 from tests.cli_helpers import harness
 from tests.crash_helpers import killed_after_evaluation
 

@@ -18,7 +18,7 @@ import typer
 from optuna.trial import TrialState
 from typer.testing import CliRunner
 
-from harness.store import RunFolder
+from harness.records.store import RunFolder
 from harness.sweep.cli import sweep_command
 from harness.sweep.study import open_storage
 

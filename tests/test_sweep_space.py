@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from harness.budget import get_budget
 from harness.errors import UserError
+from harness.protocol.budget import get_budget
 from harness.sweep.one_at_a_time import BASELINE, grid_distributions, one_at_a_time_points
 from harness.sweep.space import load_space, read_space_file, resolve_param
 

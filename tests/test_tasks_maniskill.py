@@ -38,7 +38,7 @@ def _require_maniskill() -> None:
 _require_maniskill()
 
 from harness.errors import UserError  # noqa: E402
-from harness.offline_logs import LogsSpec, load_or_make_logs  # noqa: E402
+from harness.logs.cache import LogsSpec, load_or_make_logs  # noqa: E402
 from harness.registry import get_task  # noqa: E402
 from tasks.maniskill.env import missing_assets  # noqa: E402
 

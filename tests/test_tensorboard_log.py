@@ -9,9 +9,9 @@ import csv
 import pytest
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+from harness.protocol.spec import RunSpec
+from harness.records.tensorboard_log import event_dir
 from harness.runner import run_one
-from harness.spec import RunSpec
-from harness.tensorboard_log import event_dir
 
 
 @pytest.mark.parametrize("method", ["dt", "e2dt", "bc"])

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import tests.toy_task  # noqa: F401  (registers toy_reach)
-from harness.budget import get_budget
-from harness.evaluation import evaluate, run_episode
+from harness.protocol.budget import get_budget
+from harness.protocol.evaluation import evaluate, run_episode
+from harness.protocol.vector_evaluation import Evaluator, eval_width, make_eval_vector_env, run_episodes_batched
 from harness.registry import get_task
-from harness.vector_evaluation import Evaluator, eval_width, make_eval_vector_env, run_episodes_batched
 
 ROBOSUITE_TASKS = ("lift", "block_stack", "nut_assembly", "door_open", "pick_place")
 SMOKE = get_budget("smoke")
@@ -135,8 +135,8 @@ def test_the_dt_batched_act_matches_its_one_episode_act():
     import torch
 
     from harness.method_config import resolve_config
-    from methods.dt.learner import DTLearner, shape_from_config
     from methods.dt.batched_policy import ROW_BY_ROW_STEPS
+    from methods.dt.learner import DTLearner, shape_from_config
     from methods.dt.policy import DTPolicy
     from methods.obs_normalizer import ObsNormalizer
 

@@ -11,11 +11,9 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.device_options import DEVICES, DeviceOptions
-from harness.device_segments import recorded_segments
 from harness.errors import UserError, unknown_choice
 from harness.launch.eval_workers import cores_per_job, eval_workers_per_job
-from harness.launch.job_file import JobFile, default_imports, run_job
+from harness.launch.job_file import JobFile, run_job
 from harness.launch.outcomes import (
     INTERRUPTED,
     SKIPPED,
@@ -28,8 +26,11 @@ from harness.launch.outcomes import (
 )
 from harness.launch.slurm import SlurmOptions, check_slurm_device
 from harness.launch.threads_per_job import available_cores, threads_per_job
-from harness.spec import RunSpec
-from harness.store import DONE, RUNNING, RunStore
+from harness.plugins import default_imports
+from harness.protocol.device_options import DEVICES, DeviceOptions
+from harness.protocol.spec import RunSpec
+from harness.records.device_segments import recorded_segments
+from harness.records.store import DONE, RUNNING, RunStore
 
 LAUNCHERS = ("local", "slurm", "ray")
 
@@ -95,7 +96,7 @@ def launch_jobs(
 
     `imports`: modules every worker imports first (plugins registering methods/tasks; default
     $HARNESS_IMPORTS). `options`: determinism, sim backends, device changes on resume
-    (harness/device_options.py); `threads`: torch threads per job (default: derived, see
+    (harness/protocol/device_options.py); `threads`: torch threads per job (default: derived, see
     threads_per_job.py); `ray_gpus_per_job`: GPUs (or a fraction) Ray reserves per job (default:
     1 for --device cuda, and for auto on a cluster with GPUs). A script calling this with the local launcher needs the usual
     `if __name__ == "__main__":` guard: pool workers start by re-importing the main module.

@@ -2,7 +2,7 @@
 
 A job file holds the RunSpec (RunSpec.to_dict) and where to run it: results folder, dataset
 cache, device and the device options (determinism, sim backends, device changes on resume:
-harness/device_options.py), the command that made it, extra modules to import (plugins, test tasks) and
+harness/protocol/device_options.py), the command that made it, extra modules to import (plugins, test tasks) and
 environment variables for the worker (HARNESS_QUIET, HARNESS_TORCH_THREADS, and the run's
 HARNESS_EVAL_WORKERS and HARNESS_PROFILE, which run_job passes to run_one). Running it twice
 is safe: the run folder's lock refuses a second concurrent run, a finished run is skipped and a
@@ -15,7 +15,6 @@ clears its own folder): `<results>/_jobs/<budget>/<task>/<method>/<variant>/seed
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 import signal
@@ -27,10 +26,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from harness.atomic_files import write_json_atomic
 from harness.errors import UserError
 from harness.launch.outcomes import DONE_NOW, FAILED, INTERRUPTED, NOT_STARTED, SKIPPED, JobOutcome, outcome_from_folder
-from harness.spec import RunSpec
+from harness.plugins import import_modules
+from harness.protocol.spec import RunSpec
+from harness.records.atomic_files import write_json_atomic
 
 FORMAT = "harness-job/1"
 JOBS_DIR = "_jobs"
@@ -101,19 +101,6 @@ class JobFile:
         return path
 
 
-def default_imports() -> list[str]:
-    """Extra modules every worker imports before running (plugins): $HARNESS_IMPORTS, comma-separated."""
-    return [m.strip() for m in os.environ.get("HARNESS_IMPORTS", "").split(",") if m.strip()]
-
-
-def import_modules(modules: list[str]) -> None:
-    for name in modules:
-        try:
-            importlib.import_module(name)
-        except ImportError as exc:
-            raise UserError(f"cannot import {name!r} (from the job's imports / $HARNESS_IMPORTS): {exc}") from None
-
-
 # --- interruption: the launcher stops a worker with SIGTERM (or the user with Ctrl-C)
 _stopping = False
 _in_job = 0  # > 0 while a run (or a sweep trial) is in progress in this process
@@ -160,7 +147,7 @@ def install_stop_handlers(sigint: bool = True) -> None:
 def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply_env: bool = True) -> JobOutcome:
     """Run one job to an outcome. Failures (the method raising, a bad dataset, ...) become a
     failed outcome with the reason; only an interruption or a SystemExit escapes as an exception."""
-    from harness.device_options import DeviceOptions
+    from harness.protocol.device_options import DeviceOptions
     from harness.runner import run_one
 
     spec = job.spec

@@ -23,8 +23,9 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from harness.launch.job_file import JobFile, import_modules, install_stop_handlers, run_job_file
+from harness.launch.job_file import JobFile, install_stop_handlers, run_job_file
 from harness.launch.outcomes import FAILED, JobOutcome, JobProgress, LaunchInterrupted, outcome_from_folder
+from harness.plugins import import_modules
 
 LAUNCHER = "local"
 STOP_GRACE_S = 20.0

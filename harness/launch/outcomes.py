@@ -13,10 +13,10 @@ from rich.console import RenderableType
 from rich.markup import escape
 from rich.table import Table
 
-from harness.console_tables import name_table
-from harness.progress import progress_bar
-from harness.spec import RunSpec
-from harness.store import DONE, NEW, RUNNING, RunStore
+from harness.console.progress import progress_bar
+from harness.console.tables import name_table
+from harness.protocol.spec import RunSpec
+from harness.records.store import DONE, NEW, RUNNING, RunStore
 
 DONE_NOW, SKIPPED, FAILED, INTERRUPTED, NOT_STARTED = "done", "skipped", "failed", "interrupted", "not started"
 STATES = (DONE_NOW, SKIPPED, FAILED, INTERRUPTED, NOT_STARTED)

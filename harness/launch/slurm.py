@@ -110,7 +110,7 @@ class SlurmJob(_Checkpointable):  # type: ignore[misc,valid-type]
 
         try:
             job = JobFile.read(job_file)
-            from harness.store import RunStore
+            from harness.records.store import RunStore
 
             folder = RunStore(job.results).folder(job.spec)
             if folder.path.exists():

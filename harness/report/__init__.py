@@ -19,4 +19,5 @@ Modules, one idea each:
     index_page.py        reports/index.md
     build.py             builds every output in memory, then writes them; results.csv
     cli.py               `report_command`, the Typer command (registered in harness/cli.py)
+    reference_context.py the last lines of `harness run`: a result beside the reference benchmark's and the paper's
 """

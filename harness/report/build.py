@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from harness.atomic_files import write_bytes_atomic
 from harness.errors import UserError
+from harness.records.atomic_files import write_bytes_atomic
 from harness.report import figures
 from harness.report.choice_usage import choice_usage_section
 from harness.report.headline import headline_section

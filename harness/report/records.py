@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from harness.errors import UserError
-from harness.store import DONE, RunFolder, RunStore
+from harness.records.store import DONE, RunFolder, RunStore
 
 RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants"]
 EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once", "return"]

@@ -78,7 +78,7 @@ def build_config(
     heartbeat_s: int = 60,
     obs_mode: str | None = None,
 ) -> SweepConfig:
-    from harness.launch.job_file import default_imports
+    from harness.plugins import default_imports
     from harness.registry import get_method, get_task, task_name_for_obs_mode
     from harness.sweep.space import read_space_file
     from harness.sweep.study import SweepConfig, default_storage
@@ -279,7 +279,7 @@ def sweep_command(
     if dry_run:
         console.print(plan_table(config))
         return
-    from harness.writable import check_writable
+    from harness.records.writable import check_writable
 
     check_writable(Path(config.results), "--results")
     try:

@@ -26,11 +26,11 @@ from typing import Any
 
 import optuna
 
-from harness.budget import get_budget
 from harness.errors import UserError
 from harness.method_config import parse_overrides
-from harness.spec import RunSpec
-from harness.store import RunStore
+from harness.protocol.budget import get_budget
+from harness.protocol.spec import RunSpec
+from harness.records.store import RunStore
 
 
 @dataclass

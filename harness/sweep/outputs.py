@@ -32,8 +32,8 @@ import numpy as np
 import optuna
 from optuna.trial import TrialState
 
-from harness.atomic_files import write_json_atomic
-from harness.budget import get_budget
+from harness.protocol.budget import get_budget
+from harness.records.atomic_files import write_json_atomic
 
 BOOTSTRAP = 2000
 MAX_EXACT_VALUES = 6

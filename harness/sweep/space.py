@@ -40,9 +40,9 @@ from typing import Any
 
 import yaml
 
-from harness.budget import Budget, get_budget
 from harness.errors import UserError
 from harness.method_config import default_config, parse_overrides, resolve_config
+from harness.protocol.budget import Budget, get_budget
 
 TOP_KEYS = {"description", "method", "task", "budget", "mode", "trials", "seeds_per_trial", "fixed", "params", "pruner", "sampler", "claims"}
 PARAM_KEYS = {"low", "high", "log", "step", "choices", "grid", "scale_by", "help"}

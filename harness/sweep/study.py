@@ -278,7 +278,7 @@ def fail_dead_trials(study: optuna.Study, storage: optuna.storages.BaseStorage, 
 def fail_abandoned_runs(trial: optuna.trial.FrozenTrial, reason: str) -> list[Path]:
     """The trial's run folders that still say `running` but that no process holds: failed, with
     why (they stay partial and resume from their last checkpoint)."""
-    from harness.store import RunFolder
+    from harness.records.store import RunFolder
 
     marked = []
     for run_id in trial.user_attrs.get("run_ids") or []:
@@ -492,8 +492,9 @@ def run_worker(config: SweepConfig, worker_index: int = 0, handle_signals: bool 
 
 
 def _work(config: SweepConfig, worker_index: int, on_trial_done: Callable[[], None] | None) -> dict[str, int]:
-    from harness.budget import get_budget
-    from harness.launch.job_file import JobInterrupted, import_modules, job_in_progress, stopping
+    from harness.launch.job_file import JobInterrupted, job_in_progress, stopping
+    from harness.plugins import import_modules
+    from harness.protocol.budget import get_budget
     from harness.sweep.objective import DuplicateTrial, TrialObjective, TrialSettings
 
     os.environ.update(config.env)

@@ -31,10 +31,10 @@ from typing import Any
 
 import numpy as np
 
-from harness.atomic_files import write_bytes_atomic
 from harness.method_api import TRAIN_RESET_SEED_BASE, TrainContext
-from harness.rng_state import capture_rng_state, restore_rng_state
-from harness.vector_evaluation import StatelessEpisodes
+from harness.protocol.rng_state import capture_rng_state, restore_rng_state
+from harness.protocol.vector_evaluation import StatelessEpisodes
+from harness.records.atomic_files import write_bytes_atomic
 
 TRAIN_COLUMNS = ("phase", "updates", "actor_loss", "critic_loss", "ent_coef", "episode_return", "episode_success")
 LOSS_KEYS = {"actor_loss": "train/actor_loss", "critic_loss": "train/critic_loss", "ent_coef": "train/ent_coef"}

@@ -33,7 +33,7 @@ import torch
 
 from harness.method_api import TrainContext
 from harness.primitive_view import PrimitiveView
-from harness.rng_state import capture_rng_state, restore_rng_state
+from harness.protocol.rng_state import capture_rng_state, restore_rng_state
 from methods.maple.affordance import affordance_score
 from methods.maple.hybrid_sac import HybridSAC
 from methods.maple.primitives import OPEN, PRIMITIVES, PrimitiveLibrary, atomic_params

@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from harness.atomic_files import write_text_atomic
 from harness.errors import UserError
 from harness.method_api import Method, TrainContext
 from harness.method_config import require_int, require_number
+from harness.records.atomic_files import write_text_atomic
 from harness.registry import register_method
 from methods.obs_normalizer import ObsNormalizer
 from methods.skilltree.discrete_sac import Batch, actor_loss, alpha_loss, critic_loss, kl_to_prior

@@ -18,7 +18,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from harness.store import DONE, PARTIAL, RUNNING, RunFolder, RunStore
+from harness.records.store import DONE, PARTIAL, RUNNING, RunFolder, RunStore
 
 FAILED = "failed"
 STATES = (DONE, RUNNING, FAILED, PARTIAL)

@@ -8,7 +8,7 @@ import shutil
 from pathlib import Path
 
 from harness.errors import UserError
-from harness.store import RunStore
+from harness.records.store import RunStore
 
 RECORD_FILES = ("spec.json", "config.json", "status.json", "eval.csv", "train.csv", "selection.csv", "summary.json")
 

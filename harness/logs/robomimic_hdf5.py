@@ -31,9 +31,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from harness.atomic_files import temporary_sibling, write_text_atomic
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
+from harness.records.atomic_files import temporary_sibling, write_text_atomic
 
 REPLAY_ATTRS = ("model_file", "ep_meta")  # per-demo strings robomimic's replay reads
 COMPRESS_KEYS_FROM = 4096  # obs keys at least this wide are stored with lzf compression

@@ -3,7 +3,7 @@ task's scripted expert under the budget's quality mix, cached, and reused by eve
 
 They are recorded to the horizon whatever the budget's `end_on_success` (not part of LogsSpec
 nor of the file name): one cached file serves both settings, and a run with `end_on_success`
-cuts the trajectories it loads after their first success (harness/episode_end.py)."""
+cuts the trajectories it loads after their first success (harness/protocol/episode_end.py)."""
 
 from __future__ import annotations
 
@@ -19,15 +19,15 @@ from typing import Any
 
 import numpy as np
 
-from harness.atomic_files import remove_stale_temporaries
-from harness.budget import Budget
+from harness.console.progress import progress_bar
 from harness.dataset import OfflineDataset
 from harness.errors import UserError
-from harness.progress import progress_bar
-from harness.quality_levels import EARLY_STOP_VERSION, NOISE_SIGMA, Corruptor, allocate_levels
-from harness.robomimic_hdf5 import checksum_path, read_dataset, recorded_checksum, write_dataset
+from harness.logs.robomimic_hdf5 import checksum_path, read_dataset, recorded_checksum, write_dataset
+from harness.protocol.budget import Budget
+from harness.protocol.quality_levels import EARLY_STOP_VERSION, NOISE_SIGMA, Corruptor, allocate_levels
+from harness.records.atomic_files import remove_stale_temporaries
+from harness.records.writable import check_writable
 from harness.task_api import Task
-from harness.writable import check_writable
 
 DATASET_RESET_SEED_BASE = 10_000_000  # dataset episode i of dataset seed d resets with base + 100000 d + i
 

@@ -1,4 +1,4 @@
-"""The `harness status` command (the reading and the tables are in harness/run_status.py)."""
+"""The `harness status` command (the reading and the tables are in harness/records/status.py)."""
 
 from __future__ import annotations
 
@@ -23,11 +23,11 @@ def status_command(
     as_json: Annotated[bool, typer.Option("--json", help="print the runs and totals as JSON")] = False,
 ) -> None:
     """Where the runs under --results stand: state, env steps, last success, wall time, ETA."""
-    from harness.budget import load_budgets
     from harness.errors import unknown_choice
+    from harness.protocol.budget import load_budgets
+    from harness.records.status import FLAT_HEADERS, GROUP_HEADERS, collect, flat_rows, group_rows, total_line
+    from harness.records.status import as_json as runs_json
     from harness.registry import get_method, get_task
-    from harness.run_status import FLAT_HEADERS, GROUP_HEADERS, collect, flat_rows, group_rows, total_line
-    from harness.run_status import as_json as runs_json
 
     if budget is not None and budget not in load_budgets():
         raise unknown_choice("budget", budget, load_budgets())
@@ -51,7 +51,7 @@ def status_command(
 
 def _table(title: str, name_header: str, headers: tuple[str, ...], rows: list[list[str]], width: int) -> RenderableType:
     """A borderless table when every cell fits on one line within `width`; else one block per row."""
-    from harness.console_tables import name_table
+    from harness.console.tables import name_table
 
     widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate((name_header, *headers))]
     escaped = [[escape(c) for c in row] for row in rows]

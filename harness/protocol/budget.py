@@ -1,4 +1,4 @@
-"""Budget profiles (smoke / quick / paper) loaded from `harness/budgets.yaml`."""
+"""Budget profiles (smoke / quick / paper) loaded from `harness/protocol/budgets.yaml`."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import yaml
 from harness.errors import UserError, unknown_choice
 
 QUALITY_LEVELS = ("expert", "noisy", "perturbed", "early_stop", "random")
-SUCCESS_CREDITS = ("none", "remaining")  # the reward of a step that ends an episode on success (harness/episode_end.py)
+SUCCESS_CREDITS = ("none", "remaining")  # the reward of a step that ends an episode on success (harness/protocol/episode_end.py)
 
 
 @dataclass(frozen=True)
@@ -28,7 +28,7 @@ class Budget:
     eval_episodes: int
     eval_seed_base: int = 100_000
     horizon: int | dict[str, int] | None = None
-    end_on_success: bool = False  # the episode also ends at its first success (harness/episode_end.py)
+    end_on_success: bool = False  # the episode also ends at its first success (harness/protocol/episode_end.py)
     success_credit: str = "none"  # none | remaining: the success step also earns max_step_reward * (horizon - t)
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -89,9 +89,9 @@ def _check(name: str, raw: dict[str, Any]) -> Budget:
 
 
 def load_budgets(text: str | None = None) -> dict[str, Budget]:
-    """The profiles of harness/budgets.yaml (or of the YAML `text`, e.g. a test's), each checked."""
+    """The profiles of harness/protocol/budgets.yaml (or of the YAML `text`, e.g. a test's), each checked."""
     if text is None:
-        text = resources.files("harness").joinpath("budgets.yaml").read_text()
+        text = resources.files("harness.protocol").joinpath("budgets.yaml").read_text()
     raw = yaml.safe_load(text)
     return {name: _check(name, fields) for name, fields in raw.items()}
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from harness.report.paper_values import load_paper_values
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+REPO_ROOT = Path(__file__).resolve().parents[2]
 REFERENCE_RESULTS = REPO_ROOT / "reports" / "reference" / "results.csv"
 PAPER_VALUES = REPO_ROOT / "reports" / "paper_values.yaml"
 SUCCESS_ITEMS = ("table1_robosuite", "table2_real_robot", "table2_real_robot_arm", "maniskill_success", "other_tasks")

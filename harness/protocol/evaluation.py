@@ -4,7 +4,7 @@ Per episode: success_once (info["success"] at any step), success_at_end (at the 
 return, length, and the highest stage reached. The headline number of a run is the final
 evaluation's success_once rate.
 
-The episode end is the protocol's (harness/episode_end.py): the env's own termination or
+The episode end is the protocol's (harness/protocol/episode_end.py): the env's own termination or
 truncation, and with the budget's `end_on_success` also the first success step, which the
 evaluator applies itself (the env is not stepped after it; its reward gets the budget's
 success credit). success_once is the same either way (it is decided by the first success);
@@ -18,7 +18,7 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 
-from harness.episode_end import EpisodeEnd
+from harness.protocol.episode_end import EpisodeEnd
 from harness.run_profile import section
 
 HORIZON_ONLY = EpisodeEnd()  # the task contract's episode end: the env's termination or truncation
@@ -30,7 +30,7 @@ class Policy(Protocol):
     A policy that conditions on rewards (a Decision Transformer's return-to-go) may also define
     `observe(reward)`: the evaluator calls it after every step with the reward just received.
     A policy that can act for many episodes at once defines `start_episodes(n)` as well
-    (harness/vector_evaluation.py, `BatchPolicy`); the batched evaluator then drives that.
+    (harness/protocol/vector_evaluation.py, `BatchPolicy`); the batched evaluator then drives that.
     """
 
     def reset(self) -> None: ...

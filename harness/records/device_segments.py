@@ -21,7 +21,7 @@ from typing import Any
 import torch
 
 from harness.errors import UserError
-from harness.store import RunFolder
+from harness.records.store import RunFolder
 
 REFUSED_KEYS = ("device", "sim_backend")  # a change here is refused without --allow-device-change
 WARNED_KEYS = ("deterministic", "torch_threads", "render_backend")

@@ -2,12 +2,12 @@
 
 A task's env follows the task contract (harness/task_api.py): success does not end an episode,
 `truncated` comes at the horizon. The budget fields `end_on_success` and `success_credit`
-(harness/budgets.yaml) make the harness end an episode at its first step whose
+(harness/protocol/budgets.yaml) make the harness end an episode at its first step whose
 `info["success"]` is True, the same way for every method of a comparison:
 
 - the training env (`TrainContext.make_env`, harness/method_api.py) returns `terminated=True`
   at that step and refuses a further step before `reset()`;
-- both evaluators (harness/evaluation.py, harness/vector_evaluation.py) stop the episode at
+- both evaluators (harness/protocol/evaluation.py, harness/protocol/vector_evaluation.py) stop the episode at
   that step themselves, so a task's own vector env (`Task.make_vector_env`) needs no change;
 - the offline logs a run loads are cut after their first success step (`end_trajectories`).
 
@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from harness.budget import Budget
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
+from harness.protocol.budget import Budget
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,7 @@ class EpisodeEnd:
     """When an episode ends besides the horizon, and the credit of a success that ends it."""
 
     end_on_success: bool = False
-    success_credit: str = "none"  # one of harness.budget.SUCCESS_CREDITS
+    success_credit: str = "none"  # one of harness.protocol.budget.SUCCESS_CREDITS
     horizon: int = 0
     max_step_reward: float | None = None
 

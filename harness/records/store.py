@@ -5,8 +5,8 @@
         config.json     the fully resolved config (defaults <- task <- budget <- --set) and budget,
                         the device the run started on
         status.json     state (running / done / failed), reason, command, git commit, versions, times,
-                        segments (the device of every process that ran it: harness/device_segments.py)
-        eval.csv        one row per evaluation (protocol metrics, see harness/evaluation.py)
+                        segments (the device of every process that ran it: harness/records/device_segments.py)
+        eval.csv        one row per evaluation (protocol metrics, see harness/protocol/evaluation.py)
         train.csv       the method's training diagnostics
         selection.csv   sampler diagnostics (E²DT and its ablations)
         variants.csv    evaluations of a method's other deployable policies (SkillTree's distilled tree)
@@ -14,7 +14,7 @@
         log.txt         the run's log
         checkpoints/last.pt, checkpoints/last.prev.pt
         run.lock        held while a process runs it
-        tensorboard/harness/  the records as TensorBoard scalars (harness/tensorboard_log.py)
+        tensorboard/harness/  the records as TensorBoard scalars (harness/records/tensorboard_log.py)
 """
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ from typing import Any
 
 import torch
 
-from harness.atomic_files import remove_temporaries_in, temporary_sibling, write_json_atomic
 from harness.errors import UserError
-from harness.spec import RunSpec
+from harness.protocol.spec import RunSpec
+from harness.records.atomic_files import remove_temporaries_in, temporary_sibling, write_json_atomic
 
 NEW, PARTIAL, DONE, RUNNING = "new", "partial", "done", "running"
 

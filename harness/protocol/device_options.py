@@ -18,7 +18,7 @@ RENDER_BACKENDS = ("auto", "none", "cpu", "gpu")
 
 @dataclass(frozen=True)
 class DeviceOptions:
-    deterministic: bool | None = None  # None: on for cpu, off for cuda (harness/determinism.py)
+    deterministic: bool | None = None  # None: on for cpu, off for cuda (harness/protocol/determinism.py)
     sim_backend: str = "cpu"  # auto: gpu where CUDA is available (tasks that simulate on a GPU)
     render_backend: str = "auto"  # auto: the task's own choice for its observations
     allow_device_change: bool = False  # a partial run may resume on another device / sim backend

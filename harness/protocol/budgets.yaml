@@ -1,9 +1,9 @@
 # Budget profiles: one protocol shared by every method of a comparison.
 #
-# Fields (see harness/budget.py and README "Budget protocol"):
+# Fields (see harness/protocol/budget.py and README "Budget protocol"):
 #   dataset_episodes  episodes in the task's shared offline logs
 #   dataset_mix       fraction of those episodes per quality level (expert, noisy, perturbed,
-#                     early_stop, random; see harness/offline_logs.py)
+#                     early_stop, random; see harness/logs/cache.py)
 #   dataset_seed      which shared dataset (one per task and dataset seed)
 #   offline_steps     offline gradient steps before any env interaction
 #   online_steps      online env-step budget (training rollouts only; evaluation is not counted)
@@ -14,7 +14,7 @@
 #   end_on_success    false (default): episodes run to the horizon; true: an episode also ends
 #                     (terminated) at its first step with info["success"], in the training env,
 #                     in evaluation, and in the offline logs a run loads (cut after their first
-#                     success; the cached files stay whole; harness/episode_end.py)
+#                     success; the cached files stay whole; harness/protocol/episode_end.py)
 #   success_credit    none (default) | remaining: with end_on_success, the step that ends an
 #                     episode on success also earns the task's max_step_reward * (horizon - t),
 #                     t the steps done including it (an absorbing success state to the horizon)

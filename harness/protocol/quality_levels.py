@@ -21,7 +21,7 @@ that the paper's sampler is meant to find.
               stages (or an env without stage labels) fall back to a stop time drawn uniformly
               in [0.3, 0.8] of the horizon. (Until 2026-12 the stop time was always that
               fraction of the horizon, which came after the expert's success on most tasks;
-              logs made with it have other file names, see offline_logs.LogsSpec.)
+              logs made with it have other file names, see harness/logs/cache.py, LogsSpec.)
 - random:     near-random: uniform random actions, with the expert's action on 15% of steps.
 """
 
@@ -36,7 +36,7 @@ SEGMENT_START_P = 0.03
 SEGMENT_LENGTH = (5, 20)
 EARLY_STOP_RANGE = (0.3, 0.8)
 EARLY_STOP_DWELL = 10  # early_stop: steps held after the stop before the logged episode ends
-EARLY_STOP_VERSION = "stage-triggered-dwell10"  # part of the logs file name (offline_logs.LogsSpec)
+EARLY_STOP_VERSION = "stage-triggered-dwell10"  # part of the logs file name (harness/logs/cache.py, LogsSpec)
 RANDOM_EXPERT_SHARE = 0.15
 
 

@@ -1,6 +1,6 @@
 """The batched evaluator: an evaluation's episodes stepped in lock-step over a vector of envs.
 
-The protocol is that of harness/evaluation.py (same seeds, same per-episode metrics, same
+The protocol is that of harness/protocol/evaluation.py (same seeds, same per-episode metrics, same
 row); only the order of the work changes. The episodes run in waves of `num_envs`: every
 sub-env of a wave is reset with its own evaluation seed (`reset(seed=[...])`), all are stepped
 together with one batched `act` of the policy, and each episode ends at its own termination or
@@ -9,12 +9,12 @@ sub-env afterwards (gymnasium's default NEXT_STEP autoreset resets it on the nex
 resets at once and puts the last step in `final_info`, which is read instead) never reaches the
 metrics. Sub-envs without an episode in the last wave are stepped with zero actions and ignored.
 
-The protocol's episode end at the first success (budget `end_on_success`, harness/episode_end.py)
+The protocol's episode end at the first success (budget `end_on_success`, harness/protocol/episode_end.py)
 is applied here, by the evaluator, not by wrapping the sub-envs: an episode's row ends at its
 first success step (with the success credit on that step's reward) exactly as it ends at the
 sub-env's own termination, so it holds for every vector alike, a task's own
 (`Task.make_vector_env`, e.g. one GPU batch that cannot be wrapped per sub-env) included, and
-the one-by-one evaluator applies the same rule in the same place (harness/evaluation.py). The
+the one-by-one evaluator applies the same rule in the same place (harness/protocol/evaluation.py). The
 sub-env of a row ended so is, like any finished row's, stepped with zero actions until the wave
 ends and never read again; the policy is not asked to act for it.
 
@@ -43,8 +43,8 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
-from harness.episode_end import EpisodeEnd
-from harness.evaluation import HORIZON_ONLY, Policy, evaluate, summarise_episodes
+from harness.protocol.episode_end import EpisodeEnd
+from harness.protocol.evaluation import HORIZON_ONLY, Policy, evaluate, summarise_episodes
 from harness.run_profile import active, section
 
 SYNC_WIDTH_CAP = 10  # sub-envs of one vector: 10 robosuite envs are ~1.3 GB
@@ -166,7 +166,7 @@ def run_episodes_batched(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds:
 
 
 def evaluate_batched(venv: gym.vector.VectorEnv, policy: BatchPolicy, seeds: list[int], episode_end: EpisodeEnd = HORIZON_ONLY) -> tuple[dict[str, float], EvalTimings]:
-    """The metrics of harness.evaluation.evaluate, computed over the vector; and the time split."""
+    """The metrics of harness.protocol.evaluation.evaluate, computed over the vector; and the time split."""
     episodes, timings = run_episodes_batched(venv, policy, seeds, episode_end)
     profile = active()
     if profile is not None:
