@@ -1,4 +1,5 @@
-"""Registries of methods, tasks and benchmarks; discovery by importing `methods`, `tasks` and `benchmarks`.
+"""Registries of methods, tasks and benchmarks; discovery by importing `methods`, `tasks` and `benchmarks`
+(by name: no harness module imports them) and the plugins of harness/plugins.py.
 
 `methods/` and `tasks/` never import each other: they meet here.
 """

@@ -2,7 +2,7 @@
 
 A job file holds the RunSpec (RunSpec.to_dict) and where to run it: results folder, dataset
 cache, device and the device options (determinism, sim backends, device changes on resume:
-harness/protocol/device_options.py), the command that made it, extra modules to import (plugins, test tasks) and
+harness/protocol/device_options.py), the command that made it, extra modules to import (plugins, test tasks: harness/plugins.py) and
 environment variables for the worker (HARNESS_QUIET, HARNESS_TORCH_THREADS, and the run's
 HARNESS_EVAL_WORKERS and HARNESS_PROFILE, which run_job passes to run_one). Running it twice
 is safe: the run folder's lock refuses a second concurrent run, a finished run is skipped and a
