@@ -1,4 +1,5 @@
-"""Registries of methods, tasks and benchmarks; discovery by importing `methods`, `tasks` and `benchmarks`.
+"""Registries of methods, tasks and benchmarks; discovery by importing `methods`, `tasks` and `benchmarks`
+(by name: no harness module imports them) and the plugins of harness/plugins.py.
 
 `methods/` and `tasks/` never import each other: they meet here.
 """
@@ -10,6 +11,7 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 from harness.errors import UserError, unknown_choice
+from harness.plugins import default_imports, import_modules
 
 T = TypeVar("T")
 
@@ -62,8 +64,6 @@ def discover() -> None:
     _discovered = True
     for package in ("methods", "tasks", "benchmarks"):
         importlib.import_module(package)
-    from harness.launch.job_file import default_imports, import_modules
-
     import_modules(default_imports())  # plugins ($HARNESS_IMPORTS), as every worker imports them
 
 

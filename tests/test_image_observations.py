@@ -11,8 +11,8 @@ import torch
 
 from harness.errors import UserError
 from harness.jobs import expand_jobs
+from harness.protocol.spec import RunSpec
 from harness.runner import run_one
-from harness.spec import RunSpec
 from methods.dt.model import DecisionTransformer, DTShape
 from methods.obs_encoder import ImageObsEncoder, image_size, make_obs_encoder
 from methods.obs_normalizer import ObsNormalizer
@@ -90,7 +90,7 @@ def test_methods_run_end_to_end_on_image_observations(tmp_path, monkeypatch, met
 
 
 def test_bench_encoder_times_both_modes():
-    from benchmarks.bench_encoder import run
+    from benchmarks.encoder import run
 
     lines: list[str] = []
     rows = run(console_print=lines.append, budget="smoke", repeats=1)

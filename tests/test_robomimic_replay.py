@@ -17,10 +17,10 @@ import h5py
 import numpy as np
 import pytest
 
-from harness.budget import get_budget
-from harness.offline_logs import LogsSpec, load_or_make_logs
+from harness.logs.cache import LogsSpec, load_or_make_logs
+from harness.logs.robomimic_hdf5 import read_dataset
+from harness.protocol.budget import get_budget
 from harness.registry import get_task
-from harness.robomimic_hdf5 import read_dataset
 
 IN_CI = os.environ.get("CI") == "true"
 if not IN_CI:
@@ -40,7 +40,7 @@ def logs(tmp_path_factory):
 
 @pytest.mark.parametrize("name", TASKS)
 def test_every_demo_replays_from_its_model_file_and_first_state(logs, name):
-    from tasks.robosuite_replay import make_env_from_args, replay_demo
+    from tasks.robosuite.replay import make_env_from_args, replay_demo
 
     with h5py.File(logs[name], "r") as f:
         env = make_env_from_args(json.loads(f["data"].attrs["env_args"]))

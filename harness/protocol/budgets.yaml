@@ -1,0 +1,81 @@
+# Budget profiles: one protocol shared by every method of a comparison.
+#
+# Fields (see harness/protocol/budget.py and README "Budget protocol"):
+#   dataset_episodes  episodes in the task's shared offline logs
+#   dataset_mix       fraction of those episodes per quality level (expert, noisy, perturbed,
+#                     early_stop, random; see harness/logs/cache.py)
+#   dataset_seed      which shared dataset (one per task and dataset seed)
+#   offline_steps     offline gradient steps before any env interaction
+#   online_steps      online env-step budget (training rollouts only; evaluation is not counted)
+#   eval_every        evaluate after every this many online env steps (and at 0 and at the end)
+#   eval_episodes     evaluation episodes, reset with the fixed seeds eval_seed_base + i
+#   horizon           null: the task's own horizon; an int: that horizon for every task;
+#                     a mapping task -> int
+#   end_on_success    false (default): episodes run to the horizon; true: an episode also ends
+#                     (terminated) at its first step with info["success"], in the training env,
+#                     in evaluation, and in the offline logs a run loads (cut after their first
+#                     success; the cached files stay whole; harness/protocol/episode_end.py)
+#   success_credit    none (default) | remaining: with end_on_success, the step that ends an
+#                     episode on success also earns the task's max_step_reward * (horizon - t),
+#                     t the steps done including it (an absorbing success state to the horizon)
+#                     remaining needs end_on_success: true and a task with a max_step_reward
+#
+# smoke: for tests, seconds a run. quick: minutes on a 2-core laptop. medium: ~10 min a run,
+# the committed reference benchmark. paper: the full protocol
+# (numbers the paper does not state are our choices; each is explained in README.md).
+# Every profile keeps end_on_success false for now: its default is to be chosen by measurement.
+
+smoke:
+  dataset_episodes: 4
+  dataset_mix: {expert: 0.5, noisy: 0.25, random: 0.25}
+  dataset_seed: 0
+  offline_steps: 20
+  online_steps: 80
+  eval_every: 40
+  eval_episodes: 2
+  eval_seed_base: 100000
+  horizon: 40
+  end_on_success: false
+  success_credit: none
+
+quick:
+  dataset_episodes: 40
+  dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}
+  dataset_seed: 0
+  offline_steps: 1500
+  online_steps: 3000
+  eval_every: 1500
+  eval_episodes: 10
+  eval_seed_base: 100000
+  horizon: null
+  end_on_success: false
+  success_credit: none
+
+# medium: the reference benchmark's profile (reports/reference/): about 10 minutes a run on one
+# idle core of this project's 2-core machine, sized so that DT neither fails nor saturates on
+# nut_assembly (methods/README.md, "The medium budget").
+medium:
+  dataset_episodes: 100
+  dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}
+  dataset_seed: 0
+  offline_steps: 8000
+  online_steps: 6000
+  eval_every: 3000
+  eval_episodes: 20
+  eval_seed_base: 100000
+  horizon: null
+  end_on_success: false
+  success_credit: none
+
+paper:
+  dataset_episodes: 500
+  dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}
+  dataset_seed: 0
+  offline_steps: 20000
+  online_steps: 300000
+  eval_every: 15000
+  eval_episodes: 50
+  eval_seed_base: 100000
+  horizon: null
+  end_on_success: false
+  success_credit: none
