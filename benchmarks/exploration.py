@@ -86,6 +86,7 @@ def pretrained(task_name: str, budget_name: str, seed: int, cache: Path, data_di
 
 def rollouts(run: Any, ctx: TrainContext, settings: dict[str, Any], episodes: int) -> list[tuple[float, bool]]:
     """`episodes` rollouts of the candidate from the pretrained weights: (return, success_once) each."""
+    from methods.dt.acting import play_episode
     from methods.dt.exploration import RolloutExploration
     from methods.dt.policy import DTPolicy, target_return
     from methods.dt.sampling.sampler_api import seed_sequence
@@ -96,22 +97,11 @@ def rollouts(run: Any, ctx: TrainContext, settings: dict[str, Any], episodes: in
     policy = DTPolicy(run.learner, target_return(run.g_star, float(cfg["rollout_target_mult"]), info.max_return), info.horizon, exploration=exploration)
     env = ctx._env_factory()
     torch.manual_seed(ctx.spec.seed)  # the `policy` noise draws from torch's generator
-    out = []
     try:
-        for j in range(episodes):
-            obs, _ = env.reset(seed=TRAIN_RESET_SEED_BASE * (ctx.spec.seed + 1) + j)
-            policy.reset()
-            total, success, done = 0.0, False, False
-            while not done:
-                obs, reward, terminated, truncated, step_info = env.step(policy.act(obs))
-                policy.observe(reward)
-                total += float(reward)
-                success = success or bool(step_info["success"])
-                done = terminated or truncated
-            out.append((total, success))
+        episodes_played = [play_episode(env, policy, reset_seed=TRAIN_RESET_SEED_BASE * (ctx.spec.seed + 1) + j) for j in range(episodes)]
     finally:
         env.close()
-    return out
+    return [(traj.episode_return, bool(traj.success_once)) for traj in episodes_played]
 
 
 def exploration_table(task: str = "nut_assembly", budget: str = "medium", seeds: str = "0-2", episodes: int = 5, candidates: str = "", cache: str = "results/bench/exploration") -> Table:

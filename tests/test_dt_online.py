@@ -242,3 +242,21 @@ def test_kill_9_with_every_online_setting_resumes_to_identical_records(tmp_path)
         frames = [pd.read_csv(f / f"{name}.csv").drop(columns=["wall_s", "eval_wall_s"], errors="ignore") for f in (expected, got)]
         pd.testing.assert_frame_equal(*frames)
     assert len(pd.read_json(got / "status.json", typ="series")["resumed_at"]) == 1
+
+
+def test_a_checkpoint_from_before_the_online_settings_resumes(tmp_path):
+    """A checkpoint written before the EMA, the exploration stream and the online share existed
+    (their keys stripped from a real one) resumes: those start afresh, the run finishes."""
+    from tests.crash_helpers import killable_harness
+
+    env = {"HARNESS_TORCH_THREADS": "1", "HARNESS_CHECKPOINT_EVERY_S": "0"}
+    args = ("run", "--method", "dt", "--task", "toy_reach", "--budget", "smoke", "--device", "cpu", "--workers", "1", "--results", str(tmp_path / "r"), "--data-dir", str(tmp_path / "data"), "--set", "ema_decay=0.9")
+    assert killable_harness(*args, kill="evaluation:2", env=env).returncode == -9
+    (folder,) = (tmp_path / "r").glob("smoke/toy_reach/dt/set-*/seed0")
+    for path in (folder / "checkpoints").iterdir():
+        bundle = torch.load(path, map_location="cpu", weights_only=False)
+        for key in ("ema", "exploration", "online_share_rng"):
+            bundle["method"].pop(key)
+        torch.save(bundle, path)
+    assert killable_harness(*args, env=env).returncode == 0
+    assert len(pd.read_csv(folder / "eval.csv")) == 3

@@ -14,8 +14,9 @@ import numpy as np
 from harness.dataset import OfflineDataset, Trajectory
 from harness.errors import UserError
 from harness.method_api import Method, TrainContext
-from harness.method_config import require, require_int, require_number
+from harness.method_config import is_number, require, require_int, require_number
 from harness.run_profile import section
+from methods.dt.acting import play_episode
 from methods.dt.action_loss import ACTION_LOSSES
 from methods.dt.batch import SampledBatch, seed_sequence
 from methods.dt.exploration import RolloutExploration, check_exploration_config
@@ -84,7 +85,7 @@ def check_learner_config(cfg: dict[str, Any]) -> None:
     require(cfg, "log_std_max", cfg["log_std_min"] <= cfg["log_std_max"], f"a number >= log_std_min={cfg['log_std_min']}")
     require(cfg, "action_loss", cfg.get("action_loss") in ACTION_LOSSES, ", ".join(ACTION_LOSSES))
     check_exploration_config(cfg)
-    require(cfg, "online_lr", cfg.get("online_lr") is None or (isinstance(cfg["online_lr"], int | float) and not isinstance(cfg["online_lr"], bool) and math.isfinite(cfg["online_lr"]) and cfg["online_lr"] > 0), "null (the pretraining schedule goes on) or a finite number > 0")
+    require(cfg, "online_lr", cfg.get("online_lr") is None or (is_number(cfg["online_lr"]) and cfg["online_lr"] > 0), "null (the pretraining schedule goes on) or a finite number > 0")
     require(cfg, "online_lr_decay", cfg.get("online_lr_decay") in LR_DECAYS, ", ".join(LR_DECAYS))
     require_number(cfg, "ema_decay", 0.0, 1.0, high_open=True)
     require_number(cfg, "online_batch_share", 0.0, 1.0, high_open=True)
@@ -180,10 +181,18 @@ class DTTraining:
         if saved is None:
             return
         self.learner.load_state_dict(saved["learner"])
+        # checkpoints from before the online-phase settings lack these three: such a run had no
+        # EMA, exploration stream or online share, so they start afresh where it stopped
         if self.ema is not None:
-            self.ema.load_state_dict(saved["ema"])
-        self.exploration.load_state_dict(saved["exploration"])
-        self.online_share_rng.bit_generator.state = saved["online_share_rng"]
+            if saved.get("ema") is None:
+                self.ema = WeightAverage(self.learner.model, self.ema.decay)
+                self.eval_policy = DTPolicy(self.learner, self.eval_target, self.ctx.task_info.horizon, model=self.ema.model)
+            else:
+                self.ema.load_state_dict(saved["ema"])
+        if "exploration" in saved:
+            self.exploration.load_state_dict(saved["exploration"])
+        if "online_share_rng" in saved:
+            self.online_share_rng.bit_generator.state = saved["online_share_rng"]
         self.buffer = ReplayBuffer.from_state_dict(saved["buffer"], self.ctx.dataset)
         self.sampler.load_state_dict(saved["sampler"])
         if self.pretrain_sampler is not self.sampler:
@@ -295,26 +304,7 @@ class DTTraining:
 
     def rollout(self, env: Any) -> Trajectory:
         """One episode of the rollout policy (exploring as configured), cut short when the env-step budget runs out."""
-        obs, _ = env.reset()
-        self.rollout_policy.reset()
-        record: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards", "stages", "successes")}
-        done = False
-        while not done and self.ctx.online_steps_left > 0:
-            with section("online_acting"):
-                action = self.rollout_policy.act(obs)
-            next_obs, reward, terminated, truncated, step_info = env.step(action)
-            self.rollout_policy.observe(reward)
-            for key, value in (("observations", obs), ("actions", action), ("rewards", reward), ("stages", step_info["stage"]), ("successes", step_info["success"])):
-                record[key].append(value)
-            obs, done = next_obs, terminated or truncated
-        return Trajectory(
-            observations=np.asarray(record["observations"], dtype=np.float32),
-            actions=np.asarray(record["actions"], dtype=np.float32),
-            rewards=np.asarray(record["rewards"], dtype=np.float32),
-            stages=np.asarray(record["stages"], dtype=np.int64),
-            successes=np.asarray(record["successes"], dtype=bool),
-            quality="online",
-        )
+        return play_episode(env, self.rollout_policy, keep_going=lambda: self.ctx.online_steps_left > 0)
 
     def online_episode(self, env: Any) -> None:
         """Roll out, append to D, run the episode's share of updates, log, evaluate if due, checkpoint."""
