@@ -67,6 +67,22 @@ medium:
   end_on_success: false
   success_credit: none
 
+# medium_long: medium with three times its online env steps (18,000: about 60 nut_assembly
+# episodes) and an evaluation every 6,000 (so its 6,000-step point is medium's final one), for
+# measuring whether online finetuning needs a longer online phase (issue 33). Same offline logs.
+medium_long:
+  dataset_episodes: 100
+  dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}
+  dataset_seed: 0
+  offline_steps: 8000
+  online_steps: 18000
+  eval_every: 6000
+  eval_episodes: 20
+  eval_seed_base: 100000
+  horizon: null
+  end_on_success: false
+  success_credit: none
+
 paper:
   dataset_episodes: 500
   dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}
