@@ -9,8 +9,9 @@ maniskill_throughput  `bench maniskill_throughput`: ManiSkill env steps/s, harne
 goal_agreement        `bench goal_agreement`: HER's goal reward vs robosuite's success check
 synther               `bench synther`: one SynthER retrain + refill cycle, its cost and fidelity
 exploration           `bench exploration`: the DT's first rollouts per exploration candidate vs its step-0 evaluation
+episode_end           `bench episode_end`: the paper's episode end on a task's logs: steps kept, G*, return inversions, eval cost
 
 benchmarks/ may import harness, methods and tasks; nothing under methods/ or tasks/ imports it.
 """
 
-from benchmarks import dpp, encoder, evaluation, expert_success, exploration, goal_agreement, maniskill_throughput, sampler, synther  # noqa: F401
+from benchmarks import dpp, encoder, episode_end, evaluation, expert_success, exploration, goal_agreement, maniskill_throughput, sampler, synther  # noqa: F401

@@ -378,3 +378,27 @@ def test_the_credit_on_a_task_without_max_step_reward_is_refused_before_any_file
     # without the credit, the same task runs with end_on_success
     with_smoke(monkeypatch, end_on_success=True)
     assert _run(tmp_path, ScriptedUnboundedTask.name).state == "done"
+
+
+def test_the_episode_end_benchmark_on_logs_with_known_answers():
+    """`harness bench episode_end`'s rows on three hand-made episodes of horizon 10, reward 0.5 a
+    step (max_step_reward 1): a success at step 2, one at step 6, and a failure."""
+    from benchmarks.episode_end import episode_end_rows, evaluation_steps, inversions
+    from harness.dataset import OfflineDataset, Trajectory
+
+    def episode(first_success, quality):
+        succ = np.zeros(10, bool)
+        if first_success:
+            succ[first_success - 1 :] = True
+        return Trajectory(np.zeros((10, 2), np.float32), np.zeros((10, 1), np.float32), np.full(10, 0.5, np.float32), np.zeros(10, np.int64), succ, quality=quality)
+
+    dataset = OfflineDataset(trajectories=[episode(2, "expert"), episode(6, "expert"), episode(None, "noisy")], obs_dim=2, act_dim=1)
+    rows = {r["setting"]: r for r in episode_end_rows(dataset, horizon=10, max_step_reward=1.0, success_rate=0.5)}
+    assert rows["horizon"]["steps_kept"] == 1.0 and rows["horizon"]["g_star"] == 5.0 and rows["horizon"]["inversions"] == 0.0
+    cut = rows["on success"]  # returns 1.0, 3.0, 5.0: the failure is the best episode, above both successes
+    assert cut["steps_kept"] == pytest.approx(18 / 30) and cut["g_star"] == 5.0 and not cut["g_star_succeeds"] and cut["inversions"] == 1.0
+    credited = rows["on success + credit"]  # 1.0 + 8 and 3.0 + 4: both successes back above the failure
+    assert credited["g_star"] == 9.0 and credited["g_star_succeeds"] and credited["inversions"] == 0.0
+    assert cut["eval_steps"] == pytest.approx((0.5 * 4 + 0.5 * 10) / 10) and rows["horizon"]["eval_steps"] == 1.0
+    assert evaluation_steps(np.array([3]), 10, 0.0) == 10.0 and np.isnan(inversions(np.ones(2), np.ones(2, bool)))
+    assert [r["setting"] for r in episode_end_rows(dataset, 10, None, 0.5)] == ["horizon", "on success"]  # no bound: no credit row

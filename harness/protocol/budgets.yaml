@@ -23,7 +23,8 @@
 # smoke: for tests, seconds a run. quick: minutes on a 2-core laptop. medium: ~10 min a run,
 # the committed reference benchmark. paper: the full protocol
 # (numbers the paper does not state are our choices; each is explained in README.md).
-# Every profile keeps end_on_success false for now: its default is to be chosen by measurement.
+# paper ends episodes on success with the remaining steps credited, as the paper does; the others
+# run to the horizon, as their committed records do (README "Episode end" has the measurement).
 
 smoke:
   dataset_episodes: 4
@@ -93,5 +94,5 @@ paper:
   eval_episodes: 50
   eval_seed_base: 100000
   horizon: null
-  end_on_success: false
-  success_credit: none
+  end_on_success: true
+  success_credit: remaining
