@@ -70,6 +70,19 @@ def list_command() -> None:
     console.print(transposed_table("budget profiles", "setting", list(budgets), values))
 
 
+ACKNOWLEDGE_HELP = "clear a latched safety stop of a real robot (printed with its reason) after checking the robot and its surroundings"
+
+
+def _acknowledge_stops(task_names: list[str]) -> None:
+    """`--acknowledge-stop`: each task's hardware forgets its latched safety stop (and says which)."""
+    from harness.registry import get_task
+
+    for name in dict.fromkeys(task_names):
+        line = get_task(name).acknowledge_stop()
+        if line:
+            console.print(line, soft_wrap=True, highlight=False, markup=False)
+
+
 @app.command("data")
 def data_command(
     task: Annotated[str, typer.Option(help="task name (see harness list)")],
@@ -79,6 +92,7 @@ def data_command(
     budget: Annotated[str, typer.Option(help="budget profile giving the mix and horizon")] = "quick",
     data_dir: Annotated[Path | None, typer.Option(help="where datasets are cached (default ./data or $HARNESS_DATA_DIR)")] = None,
     force: Annotated[bool, typer.Option(help="regenerate even if cached")] = False,
+    acknowledge_stop: Annotated[bool, typer.Option("--acknowledge-stop", help=ACKNOWLEDGE_HELP)] = False,
 ) -> None:
     """Make (or show) a task's shared offline logs and print their make-up."""
     from harness.logs.cache import LogsSpec, default_data_dir, load_or_make_logs
@@ -86,6 +100,8 @@ def data_command(
     from harness.registry import get_task, task_name_for_obs_mode
 
     task_obj = get_task(task_name_for_obs_mode(task, obs_mode))
+    if acknowledge_stop:
+        _acknowledge_stops([task_obj.name])
     task_obj.check_available()
     if episodes is not None and episodes < 1:
         raise UserError(f"--episodes {episodes}: must be >= 1")
@@ -135,12 +151,14 @@ def run_command(
     eval_workers: Annotated[str, typer.Option(help="evaluation subprocesses per run: N or auto (the run's share of the cores); not part of the run id")] = "1",
     eval_oversubscribe: Annotated[bool, typer.Option("--eval-oversubscribe", help="let eval workers × concurrent runs exceed the cores")] = False,
     profile: Annotated[bool, typer.Option("--profile", help="time each part of every run: a table, and profile.json in the run folder")] = False,
+    acknowledge_stop: Annotated[bool, typer.Option("--acknowledge-stop", help=ACKNOWLEDGE_HELP)] = False,
 ) -> None:
     """Run method(s) x task(s) x seed(s): offline pretraining, online finetuning, evaluations."""
     from harness.jobs import expand_jobs, job_states
     from harness.launch import SlurmOptions, check_launcher, launch_jobs, print_outcomes
     from harness.launch.eval_workers import parse_eval_workers
     from harness.launch.ray_launcher import check_ray_gpus
+    from harness.launch.single_instance import single_instance_limits
     from harness.protocol.device_options import DeviceOptions
     from harness.records.writable import check_writable
     from harness.runner import check_resumes, preflight, resolve_device
@@ -153,6 +171,9 @@ def run_command(
     options = DeviceOptions(deterministic, sim_backend, render_backend, allow_device_change)
     options.check()
     n_eval_workers = parse_eval_workers(eval_workers)
+    workers, n_eval_workers = single_instance_limits([spec.task for spec in specs], launcher, workers, n_eval_workers)
+    if acknowledge_stop:
+        _acknowledge_stops([spec.task for spec in specs])
     if launcher == "local":
         resolve_device(device)  # slurm/ray: resolved on the node that runs the job
         check_sim_options(specs, options)

@@ -8,7 +8,8 @@ import platform
 import socket
 import sys
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -29,6 +30,7 @@ from harness.protocol.budget import Budget, get_budget
 from harness.protocol.determinism import apply_determinism, resolve_deterministic
 from harness.protocol.device_options import DEVICES, DeviceOptions
 from harness.protocol.episode_end import EpisodeEnd, check_episode_end, end_trajectories
+from harness.protocol.one_env import OneEnv
 from harness.protocol.rng_state import seed_everything
 from harness.protocol.spec import RunSpec
 from harness.protocol.vector_evaluation import make_eval_vector_env
@@ -198,7 +200,8 @@ def _run_one(
         apply_determinism(deterministic)
         seed_everything(spec.seed)
         torch.set_num_threads(threads)
-        with progress_bar() as progress:
+        env_factory, eval_env_factory, eval_vector_factory, one_env = _env_factories(task, horizon, env_options, eval_workers)
+        with progress_bar() as progress, _closing(one_env):
             on_progress = _progress_callback(progress, spec.method, budget, show_progress)
             ctx = TrainContext(
                 spec=spec,
@@ -207,9 +210,9 @@ def _run_one(
                 task_info=task_info,
                 dataset=dataset,
                 folder=folder,
-                env_factory=lambda: task.make_env(horizon, **env_options),
-                eval_env_factory=lambda: task.make_env(horizon, **env_options),
-                eval_vector_factory=lambda num_envs: make_eval_vector_env(task, horizon, num_envs, eval_workers, **env_options),
+                env_factory=env_factory,
+                eval_env_factory=eval_env_factory,
+                eval_vector_factory=eval_vector_factory,
                 eval_workers=eval_workers,
                 device=device,
                 on_progress=on_progress,
@@ -224,6 +227,26 @@ def _run_one(
             wall = ctx.wall_s
         summary = _finish_run(folder, budget, ctx, wall)
     return RunOutcome(spec, "done", folder.path, summary, device=device)
+
+
+def _env_factories(task: Task, horizon: int, env_options: dict[str, Any], eval_workers: int) -> tuple[Callable[[], Any], Callable[[], Any], Callable[[int], Any] | None, OneEnv | None]:
+    """The run's training env, evaluation env and evaluation vector factories. A single-instance
+    task (a real arm) gets one env for all of them and no vector: its batched policies are
+    evaluated episode after episode through that env (harness/protocol/one_env.py)."""
+    if task.single_instance:
+        one = OneEnv(lambda: task.make_env(horizon, **env_options))
+        return one.view, one.view, None, one
+    make = lambda: task.make_env(horizon, **env_options)  # noqa: E731
+    return make, make, lambda num_envs: make_eval_vector_env(task, horizon, num_envs, eval_workers, **env_options), None
+
+
+@contextmanager
+def _closing(one_env: OneEnv | None) -> Iterator[None]:
+    try:
+        yield
+    finally:
+        if one_env is not None:
+            one_env.close()
 
 
 def describe_segment(segment: dict[str, Any]) -> str:

@@ -27,6 +27,11 @@ import numpy as np
 from harness.primitive_view import PrimitiveView
 
 
+class HardwareStopped(RuntimeError):
+    """A task stopped its hardware for safety (e.g. the real arm's `ArmStopped`). The harness ends
+    the whole launch on it: no later job of the launch starts (harness/launch/job_file.py)."""
+
+
 class ExpertPolicy(Protocol):
     """A scripted, closed-loop expert. It may read privileged state through `env.unwrapped`.
 
@@ -64,6 +69,11 @@ class Task(abc.ABC):
     # does not know one. The harness offers `max_step_reward · horizon` to methods as the largest
     # return an episode can attain (TaskInfo.max_return): e.g. the DT caps its rollout target there.
     max_step_reward: float | None = None
+    # One physical device behind every env of the task (a real robot): at most one env exists at a
+    # time, so a run trains and evaluates through one env, episode after episode (no vector env),
+    # and `harness run` refuses more than one job, eval worker or process at once (and the
+    # Slurm/Ray launchers) for it (harness/launch/single_instance.py).
+    single_instance: bool = False
 
     @abc.abstractmethod
     def make_env(self, horizon: int, **options: Any) -> gym.Env:
@@ -92,6 +102,12 @@ class Task(abc.ABC):
 
     def check_available(self) -> None:
         """Raise harness.errors.UserError with a one-line fix if the task cannot run here."""
+        return None
+
+    def acknowledge_stop(self) -> str | None:
+        """Clear a latched safety stop of the task's hardware (`harness run/data --acknowledge-stop`),
+        which otherwise makes `check_available` refuse; return the line saying what was cleared, or
+        None when nothing was latched (the default: no hardware)."""
         return None
 
     def sim_options(self, sim_backend: str = "cpu", render_backend: str = "auto") -> dict[str, Any]:

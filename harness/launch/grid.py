@@ -13,7 +13,7 @@ from rich.console import Console
 
 from harness.errors import UserError, unknown_choice
 from harness.launch.eval_workers import cores_per_job, eval_workers_per_job
-from harness.launch.job_file import JobFile, run_job
+from harness.launch.job_file import JobFile, reset_safety_stop, run_job
 from harness.launch.outcomes import (
     INTERRUPTED,
     SKIPPED,
@@ -120,6 +120,7 @@ def launch_jobs(
     if profile:
         job_env["HARNESS_PROFILE"] = "1"
     outcomes, pending = _job_files(specs, launcher, results, data_dir, device, command, dataset_path, imports, job_env, options)
+    reset_safety_stop()
     try:
         with sigterm_as_interrupt():
             for outcome in _run_pending(pending, len(specs), launcher, workers, results, imports, slurm, ray_address, (ray_cpus_per_job, ray_gpus_per_job, device), show_progress):

@@ -31,6 +31,7 @@ from harness.launch.outcomes import DONE_NOW, FAILED, INTERRUPTED, NOT_STARTED, 
 from harness.plugins import import_modules
 from harness.protocol.spec import RunSpec
 from harness.records.atomic_files import write_json_atomic
+from harness.task_api import HardwareStopped
 
 FORMAT = "harness-job/1"
 JOBS_DIR = "_jobs"
@@ -106,8 +107,23 @@ _stopping = False
 _in_job = 0  # > 0 while a run (or a sweep trial) is in progress in this process
 
 
+_safety_stop: str | None = None  # set when a job's hardware stopped for safety: later jobs do not start
+
+
 def stopping() -> bool:
     return _stopping
+
+
+def abort_after_safety_stop(reason: str) -> None:
+    """No later job of this process starts: a task stopped its hardware for safety (`HardwareStopped`)."""
+    global _safety_stop
+    _safety_stop = reason
+
+
+def reset_safety_stop() -> None:
+    """A new launch starts (the device itself refuses until its stop is acknowledged)."""
+    global _safety_stop
+    _safety_stop = None
 
 
 def reset_stopping() -> None:
@@ -154,6 +170,8 @@ def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply
     host = socket.gethostname()
     if stopping():
         return JobOutcome(spec.run_id, NOT_STARTED, "launcher stopping", launcher=launcher, host=host, pid=os.getpid())
+    if _safety_stop is not None:
+        return JobOutcome(spec.run_id, NOT_STARTED, f"not started: an earlier job's safety stop ended the launch ({_safety_stop})", launcher=launcher, host=host, pid=os.getpid())
     if apply_env:
         os.environ.update(job.env)
     try:
@@ -174,6 +192,9 @@ def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply
             )
     except JobInterrupted as exc:
         return outcome_from_folder(spec, job.results, launcher, f"interrupted ({exc})")
+    except HardwareStopped as exc:
+        abort_after_safety_stop(str(exc))
+        return JobOutcome(spec.run_id, FAILED, f"safety stop: {exc}", launcher=launcher, host=host, pid=os.getpid())
     except UserError as exc:
         if "being run by another process" in str(exc):
             return JobOutcome(spec.run_id, SKIPPED, "being run by another process right now", launcher=launcher, host=host, pid=os.getpid())
