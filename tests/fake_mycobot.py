@@ -16,8 +16,8 @@ angles follow a fixed linear map of the coords (enough for observations); the gr
 moves towards its target, stopping at `object_width` while closing when an object is set between
 the fingers. `commands` records every command id received (and `frames` the raw frames), so tests
 can assert that STOP was sent and RELEASE_ALL_SERVOS never was. `drop_link()` makes the firmware go
-silent (it still records), as a pulled cable or a hung controller does; `close()` closes the
-pty for good.
+silent (it still records), as a pulled cable or a hung controller does; `block()` holds the end
+effector where it is whatever the target (an obstacle in the way); `close()` closes the pty for good.
 """
 
 from __future__ import annotations
@@ -75,6 +75,7 @@ class FakeMyCobot:
         self.sent_coords: list[list[float]] = []
         self.send_times: list[float] = []
         self._silent = False
+        self._blocked = False
         self._closed = False
         self._lock = threading.Lock()
         self._last = time.monotonic()
@@ -86,6 +87,10 @@ class FakeMyCobot:
     def drop_link(self) -> None:
         """The controller goes silent: commands are still received (and recorded), never answered."""
         self._silent = True
+
+    def block(self) -> None:
+        """Something holds the end effector: it stays where it is, whatever the target."""
+        self._blocked = True
 
     def set_coords(self, coords: list[float]) -> None:
         """Teleport the end effector (as if knocked or mis-calibrated); the target follows."""
@@ -115,6 +120,8 @@ class FakeMyCobot:
     def _advance(self) -> None:
         now = time.monotonic()
         dt, self._last = now - self._last, now
+        if self._blocked:
+            return
         scale = max(self.move_speed, 1) / 100.0
         delta = self.target[:3] - self.coords[:3]
         dist = float(np.linalg.norm(delta))
@@ -130,7 +137,8 @@ class FakeMyCobot:
 
     def angles(self) -> list[float]:
         x, y, z, rx, ry, rz = self.coords
-        return [float(np.degrees(np.arctan2(y, x))), (z - 250.0) / 5.0, (x - 150.0) / 5.0, ry / 2.0, rx / 4.0 + 45.0, rz]
+        tilt = (rx + 360.0) % 360.0 - 180.0  # rx relative to the tool-down pose (+-180), continuous through it
+        return [float(np.degrees(np.arctan2(y, x))), (z - 250.0) / 5.0, (x - 150.0) / 5.0, ry / 2.0, tilt / 4.0 + 45.0, rz]
 
     def _serve(self) -> None:
         buffer = b""

@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 pytest.importorskip("pymycobot")
 
@@ -22,39 +21,14 @@ from harness.errors import UserError  # noqa: E402
 from harness.registry import get_task  # noqa: E402
 from tasks.mycobot.arm import ArmStopped  # noqa: E402
 from tasks.mycobot.config import ENVELOPE_MM, load_config  # noqa: E402
+from tests import mycobot_setup  # noqa: E402
 from tests.cli_helpers import harness  # noqa: E402
 from tests.fake_mycobot import GET_COORDS, RELEASE_ALL_SERVOS, SEND_COORDS, SET_FRESH_MODE, SET_GRIPPER_VALUE, STOP, FakeMyCobot  # noqa: E402
+from tests.mycobot_setup import HOME, write_config  # noqa: E402
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "tasks" / "mycobot" / "mycobot280.example.yaml"
-HOME = [190.0, 0.0, 150.0, -180.0, 0.0, -45.0]
-
-
-def write_config(path: Path, port: str, **changes) -> Path:
-    config = yaml.safe_load(EXAMPLE.read_text())
-    config |= {"port": port, "control_hz": 50, "step_mm": 30, "step_deg": 15, "home": HOME}
-    config |= changes
-    path.write_text(yaml.safe_dump(config))
-    return path
-
-
-@pytest.fixture
-def arm_config(tmp_path, monkeypatch):
-    """A fake arm (an object between the fingers) and a config pointing at its pty."""
-    fake = FakeMyCobot(start_coords=tuple(HOME))
-    fake.object_width = 30.0
-    path = write_config(tmp_path / "mycobot280.yaml", fake.port)
-    monkeypatch.setenv("HARNESS_MYCOBOT_CONFIG", str(path))
-    yield fake, path
-    fake.close()
-
-
-@pytest.fixture
-def env(arm_config):
-    fake, _ = arm_config
-    environment = get_task("target_grasp_real").make_env(40, announce=lambda line: None)
-    yield fake, environment
-    environment.close()
-
+arm_state_dir = mycobot_setup.arm_state_dir  # fixtures: the fake arm's config, each test's own locks and latches
+arm_config = mycobot_setup.arm_config
+env = mycobot_setup.env  # a target_grasp_real env on the fake arm
 
 def test_limits_clip_streamed_targets_and_the_loop_holds_its_rate(env):
     fake, environment = env
@@ -62,7 +36,8 @@ def test_limits_clip_streamed_targets_and_the_loop_holds_its_rate(env):
     environment.reset(seed=0)
     assert fake.commands.count(SET_FRESH_MODE) == 0  # the fake starts in fresh mode: not re-sent
     sent_before = len(fake.sent_coords)
-    actions = [np.array([1, 1, 1, 1, 0, 1, 1.0])] * 12 + [np.array([-1, -1, -1, 0, 0, 0, -1.0])] * 12
+    # (three axes at once advance ~17 mm a step: the target leads the measured position by at most max_lead_mm)
+    actions = [np.array([1, 1, 1, 1, 0, 1, 1.0])] * 12 + [np.array([-1, -1, -1, 0, 0, 0, -1.0])] * 24
     start = time.monotonic()
     for action in actions:
         environment.step(action * 5)  # out-of-range actions are clipped to [-1, 1] first
@@ -239,9 +214,14 @@ def test_harness_runs_bc_against_the_fake_arm(arm_config, tmp_path):
         assert sorted(f["data/demo_0/obs"]) == ["ee_pos", "ee_rot", "gripper", "joint_angles", "task"]
         assert json.loads(f["data"].attrs["env_args"])["suite"] == "real"
     assert RELEASE_ALL_SERVOS not in fake.commands
-    # an environment left open at the process's exit gets a stop, after its last motion command
+    # every environment is closed with a stop: the last command after the last motion is one
     last_motion = max(i for i, c in enumerate(fake.commands) if c == SEND_COORDS)
-    assert all(i > last_motion for i, c in enumerate(fake.commands) if c == STOP)
+    assert STOP in fake.commands[last_motion:]
+    # bc's batched evaluation went through the run's one env: one commander, so the streamed
+    # targets form one trajectory (the issue's run streamed 96 jumps over 52 mm: two envs'
+    # targets alternating); the longest possible step is sqrt(3) x step_mm (30 mm per axis)
+    jumps = np.linalg.norm(np.diff(np.array(fake.sent_coords)[:, :3], axis=0), axis=1)
+    assert len(jumps) > 200 and jumps.max() <= np.sqrt(3) * 30 + 0.2, np.sort(jumps)[-5:]
 
 
 def _write_video(path: Path, rgb_colours: list[tuple[int, int, int]]) -> None:

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from harness.errors import UserError
-from tasks.mycobot.config import CameraConfig
+from tasks.mycobot.config_types import CameraConfig
 
 
 class WristCamera:

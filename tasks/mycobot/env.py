@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 from tasks.mycobot.arm import ArmState, SafeArm
-from tasks.mycobot.config import ArmConfig
+from tasks.mycobot.config_types import ArmConfig
 
 ACTION_DIM = 7
 
@@ -109,19 +109,21 @@ class MyCobotEnv(gym.Env):
         if line:
             self._announce(line)
         self._state = self.arm.home()
-        self.arm.check_in_box(self._state)
+        self.arm.check_pose(self._state)
         self._t, self._success = 0, False
         self.episode_operator_marks = []
         stage, _ = self.logic.update(self._state, self.arm.gripper_command)
         return self._observe(), {"success": False, "stage": stage, "operator": not self.logic.has_detector}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        command = np.clip(np.asarray(action, dtype=np.float64).reshape(ACTION_DIM), -1.0, 1.0)
+        raw = np.asarray(action, dtype=np.float64).reshape(ACTION_DIM)
+        self.arm.check_action(raw)  # before clipping, which would turn an infinity into 1
+        command = np.clip(raw, -1.0, 1.0)
         with self.arm.stop_on_failure("control step failed"):
             self.arm.command_delta(command[:6], float(command[6]))
             self.arm.rate.wait()
             self._state = self.arm.read()
-            self.arm.check_in_box(self._state)
+            self.arm.check_pose(self._state)
         self._t += 1
         stage, detected = self.logic.update(self._state, self.arm.gripper_command)
         if self.logic.has_detector:

@@ -15,7 +15,7 @@ import numpy as np
 
 from harness.errors import UserError
 from tasks.mycobot.arm import ArmState
-from tasks.mycobot.config import ArmConfig
+from tasks.mycobot.config_types import ArmConfig
 
 # A waypoint: target coords (mm, deg), gripper (-1 open, +1 closed), steps to stay there after arriving.
 Waypoint = tuple[np.ndarray, float, int]

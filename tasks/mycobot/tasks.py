@@ -23,6 +23,7 @@ REAL_IMAGE_SHAPE = (3, 128, 128)  # the paper's 128 x 128 image observations
 
 class MyCobotTask(Task):
     suite = "real"
+    single_instance = True  # one arm: one env, one process, one job at a time (harness/task_api.py)
     max_step_reward = 1.0  # as the twins: 1 on success, else stage / number of stages (tasks/mycobot/env.py)
     logic_name: str = ""  # the section under `tasks:` in the config
     logic_class: str = ""  # the class in tasks.mycobot.logic
@@ -33,6 +34,19 @@ class MyCobotTask(Task):
         return load_config()
 
     def check_available(self) -> None:
+        """The setup can run here and no safety stop is latched on the arm (stop_latch.py)."""
+        from tasks.mycobot.stop_latch import refuse_if_latched
+
+        config = self._check_setup()
+        refuse_if_latched(config.port)
+
+    def acknowledge_stop(self) -> str | None:
+        from tasks.mycobot.stop_latch import acknowledge
+
+        return acknowledge(self._config().port)
+
+    def _check_setup(self) -> Any:
+        """pymycobot, the config, the port and the task's settings (and camera); returns the config."""
         try:
             import pymycobot  # noqa: F401
         except ImportError:
@@ -43,6 +57,7 @@ class MyCobotTask(Task):
         config.task_settings(self.logic_name)
         if self.image_shape is not None and config.camera is None:
             raise UserError(f"task {self.name!r} needs the wrist camera: set 'camera: {{device: 0}}' in {config.source}")
+        return config
 
     def make_logic(self, config: Any) -> Any:
         from tasks.mycobot import logic
@@ -71,9 +86,11 @@ class MyCobotTask(Task):
         return super().env_args(horizon) | {"robot": "myCobot 280 (pymycobot MyCobot280)", "config": config, "image_shape": self.image_shape}
 
     def dry_run(self, say: Callable[[str], None]) -> None:
-        """Connect, read and print the arm's state; send no motion command (`harness run --dry-run`)."""
-        self.check_available()
+        """Connect, read and print the arm's state; send no motion command (`harness run --dry-run`).
+        A latched safety stop does not prevent it; it is printed."""
+        self._check_setup()
         from tasks.mycobot.arm import SafeArm
+        from tasks.mycobot.stop_latch import describe, latched
 
         config = self._config()
         self.make_logic(config)  # the task's settings parse
@@ -89,6 +106,9 @@ class MyCobotTask(Task):
             f"{self.name}: myCobot on {config.port} ({config.source}): angles {state.angles.round(1).tolist()} deg, coords {state.coords.round(1).tolist()} mm/deg, gripper {state.gripper:.0f}, fresh mode {fresh}"
         )
         say(f"{self.name}: workspace box {box} mm; the end effector is {'inside' if inside else 'OUTSIDE'} it; home {list(config.home)}; nothing was moved")
+        stop = latched(config.port)
+        if stop is not None:
+            say(f"{self.name}: LATCHED: the arm was {describe(stop)}; runs refuse until --acknowledge-stop")
 
 
 @register_with_rgb("target_grasp_real", REAL_IMAGE_SHAPE)
