@@ -9,6 +9,11 @@ is safe: the run folder's lock refuses a second concurrent run, a finished run i
 partial one resumes from its checkpoint, so any launcher (process pool, Slurm requeue, Ray
 retry) may retry a job freely.
 
+A job whose task stops its hardware for safety (`harness.task_api.HardwareStopped`, e.g. the real
+arm's `ArmStopped`) fails with "safety stop: ..." and ends the launch in that process: no later
+job starts (each returns not-started), and the device's own latch refuses later launches until
+the operator acknowledges the stop.
+
 Job files live beside the records, outside any run folder (a run that restarts from scratch
 clears its own folder): `<results>/_jobs/<budget>/<task>/<method>/<variant>/seed<N>.json`.
 """
