@@ -116,7 +116,12 @@ def parse_overrides(method: str, pairs: list[str]) -> tuple[tuple[str, Any], ...
 
 
 def resolve_config(method: str, task: str, budget: str, overrides: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
-    """defaults <- tasks[task] <- budgets[budget] <- overrides (later wins), over the base chain."""
+    """defaults <- tasks[task] <- budgets[section] <- overrides (later wins), over the base chain;
+    the section is the budget's own name or the profile its `method_configs` names (medium_long: medium)."""
+    from harness.protocol.budget import load_budgets
+
+    profile = load_budgets().get(budget)
+    budget = profile.config_section if profile is not None else budget
     config: dict[str, Any] = {}
     layers = _layers(method)
     for layer in layers:

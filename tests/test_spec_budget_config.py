@@ -55,3 +55,15 @@ def test_config_layers_defaults_task_budget_set():
     assert cfg["hidden"] == 32  # from budgets.smoke
     assert cfg["lr"] == 0.5  # from --set
     assert resolve_config("bc", "lift", "quick", ())["hidden"] == 256
+
+
+def test_a_profile_can_use_another_profiles_method_settings():
+    """medium_long runs the methods' medium settings (method_configs: medium); a profile naming a
+    profile that does not exist is a one-line error."""
+    assert get_budget("medium_long").config_section == "medium" and get_budget("medium").config_section == "medium"
+    for method in ("dt", "e2dt", "her"):
+        assert resolve_config(method, "nut_assembly", "medium_long", ()) == resolve_config(method, "nut_assembly", "medium", ())
+    assert resolve_config("dt", "nut_assembly", "medium_long", ()) != resolve_config("dt", "nut_assembly", "paper", ())
+    text = "a: {dataset_episodes: 1, dataset_mix: {expert: 1.0}, dataset_seed: 0, offline_steps: 0, online_steps: 1, eval_every: 1, eval_episodes: 1, method_configs: b}"
+    with pytest.raises(UserError, match=r"budget 'a': method_configs 'b' is not a profile \(valid: a\)"):
+        load_budgets(text)

@@ -30,6 +30,7 @@ class Budget:
     horizon: int | dict[str, int] | None = None
     end_on_success: bool = False  # the episode also ends at its first success (harness/protocol/episode_end.py)
     success_credit: str = "none"  # none | remaining: the success step also earns max_step_reward * (horizon - t)
+    method_configs: str | None = None  # the methods' `budgets:` section its runs use (None: the profile's own name)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def horizon_for(self, task_name: str, task_default: int) -> int:
@@ -38,6 +39,11 @@ class Budget:
         if isinstance(self.horizon, int):
             return self.horizon
         return int(self.horizon.get(task_name, task_default))
+
+    @property
+    def config_section(self) -> str:
+        """The `budgets:` section of the method configs (methods/configs/*.yaml) this profile's runs use."""
+        return self.method_configs or self.name
 
     def eval_points(self) -> list[int]:
         """Nominal env-step counts at which evaluations happen: 0, every eval_every, the end."""
@@ -93,7 +99,11 @@ def load_budgets(text: str | None = None) -> dict[str, Budget]:
     if text is None:
         text = resources.files("harness.protocol").joinpath("budgets.yaml").read_text()
     raw = yaml.safe_load(text)
-    return {name: _check(name, fields) for name, fields in raw.items()}
+    budgets = {name: _check(name, fields) for name, fields in raw.items()}
+    for budget in budgets.values():
+        if budget.method_configs is not None and budget.method_configs not in budgets:
+            raise UserError(f"budget {budget.name!r}: method_configs {budget.method_configs!r} is not a profile (valid: {', '.join(budgets)})")
+    return budgets
 
 
 def get_budget(name: str) -> Budget:

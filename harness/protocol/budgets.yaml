@@ -19,6 +19,8 @@
 #                     episode on success also earns the task's max_step_reward * (horizon - t),
 #                     t the steps done including it (an absorbing success state to the horizon)
 #                     remaining needs end_on_success: true and a task with a max_step_reward
+#   method_configs    null (default): the methods' `budgets:` section of the profile's own name
+#                     (methods/configs/*.yaml); a profile name: that profile's section instead
 #
 # smoke: for tests, seconds a run. quick: minutes on a 2-core laptop. medium: ~10 min a run,
 # the committed reference benchmark. paper: the full protocol
@@ -70,8 +72,10 @@ medium:
 
 # medium_long: medium with three times its online env steps (18,000: about 60 nut_assembly
 # episodes) and an evaluation every 6,000 (so its 6,000-step point is medium's final one), for
-# measuring whether online finetuning needs a longer online phase (issue 33). Same offline logs.
+# measuring whether online finetuning needs a longer online phase (issue 33). Same offline logs,
+# and the methods' medium settings (method_configs: medium).
 medium_long:
+  method_configs: medium
   dataset_episodes: 100
   dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}
   dataset_seed: 0
