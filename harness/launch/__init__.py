@@ -12,6 +12,9 @@ Every job becomes a job file (see job_file.py) and runs through one launcher:
 
 GPU requests, profiles and threads are described in launchers/README.md.
 
+A single-instance task (a real arm) runs one job at a time on the local launcher only
+(single_instance.py), and a job whose hardware stopped for safety ends the launch (job_file.py).
+
 Finished runs are skipped before anything is launched, partial ones resume, a failing job
 never stops the others, and every job ends as one JobOutcome (outcomes.py).
 """
