@@ -66,8 +66,8 @@ def list_command() -> None:
         console.print(f"--obs-mode {mode} (default: state) runs: {', '.join(pairs)}", soft_wrap=True, highlight=False)
     fields = ("dataset_episodes", "offline_steps", "online_steps", "eval_every", "eval_episodes", "horizon")
     budgets = load_budgets()
-    values = {f: [str(getattr(b, f) if getattr(b, f) is not None else "task's own") for b in budgets.values()] for f in fields}
-    console.print(transposed_table("budget profiles", "setting", list(budgets), values))
+    values = {f: [str(getattr(b, f) if getattr(b, f) is not None else "task") for b in budgets.values()] for f in fields}
+    console.print(transposed_table("budget profiles (horizon task: each task's own)", "setting", list(budgets), values))
 
 
 ACKNOWLEDGE_HELP = "clear a latched safety stop of a real robot (printed with its reason) after checking the robot and its surroundings"
