@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.errors import UserError
+from harness.records.atomic_files import write_json_atomic
 from tasks.mycobot.port_lock import port_file
 
 
@@ -28,12 +29,8 @@ def latch_path(port: str) -> Path:
 def latch(port: str, reason: str) -> None:
     """Record the stop (best effort: a stop must never fail for a file it cannot write)."""
     record = {"port": port, "reason": reason, "at": datetime.now(UTC).isoformat(timespec="seconds"), "pid": os.getpid(), "command": " ".join(sys.argv)}
-    path = latch_path(port)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(record, indent=1))
-        os.replace(tmp, path)
+        write_json_atomic(latch_path(port), record)
     except OSError:
         pass
 
