@@ -8,8 +8,8 @@ import platform
 import socket
 import sys
 import traceback
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
+from contextlib import closing, nullcontext
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -201,7 +201,7 @@ def _run_one(
         seed_everything(spec.seed)
         torch.set_num_threads(threads)
         env_factory, eval_env_factory, eval_vector_factory, one_env = _env_factories(task, horizon, env_options, eval_workers)
-        with progress_bar() as progress, _closing(one_env):
+        with progress_bar() as progress, closing(one_env) if one_env is not None else nullcontext():
             on_progress = _progress_callback(progress, spec.method, budget, show_progress)
             ctx = TrainContext(
                 spec=spec,
@@ -233,20 +233,11 @@ def _env_factories(task: Task, horizon: int, env_options: dict[str, Any], eval_w
     """The run's training env, evaluation env and evaluation vector factories. A single-instance
     task (a real arm) gets one env for all of them and no vector: its batched policies are
     evaluated episode after episode through that env (harness/protocol/one_env.py)."""
-    if task.single_instance:
-        one = OneEnv(lambda: task.make_env(horizon, **env_options))
-        return one.view, one.view, None, one
     make = lambda: task.make_env(horizon, **env_options)  # noqa: E731
+    if task.single_instance:
+        one = OneEnv(make)
+        return one.view, one.view, None, one
     return make, make, lambda num_envs: make_eval_vector_env(task, horizon, num_envs, eval_workers, **env_options), None
-
-
-@contextmanager
-def _closing(one_env: OneEnv | None) -> Iterator[None]:
-    try:
-        yield
-    finally:
-        if one_env is not None:
-            one_env.close()
 
 
 def describe_segment(segment: dict[str, Any]) -> str:
