@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from harness.console.acknowledge import ACKNOWLEDGE_HELP, acknowledge_stops
 from harness.errors import UserError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="E²DT benchmark harness.", context_settings={"help_option_names": ["-h", "--help"]})
@@ -70,19 +71,6 @@ def list_command() -> None:
     console.print(transposed_table("budget profiles (horizon task: each task's own)", "setting", list(budgets), values))
 
 
-ACKNOWLEDGE_HELP = "clear a latched safety stop of a real robot (printed with its reason) after checking the robot and its surroundings"
-
-
-def _acknowledge_stops(task_names: list[str]) -> None:
-    """`--acknowledge-stop`: each task's hardware forgets its latched safety stop (and says which)."""
-    from harness.registry import get_task
-
-    for name in dict.fromkeys(task_names):
-        line = get_task(name).acknowledge_stop()
-        if line:
-            console.print(line, soft_wrap=True, highlight=False, markup=False)
-
-
 @app.command("data")
 def data_command(
     task: Annotated[str, typer.Option(help="task name (see harness list)")],
@@ -101,7 +89,7 @@ def data_command(
 
     task_obj = get_task(task_name_for_obs_mode(task, obs_mode))
     if acknowledge_stop:
-        _acknowledge_stops([task_obj.name])
+        acknowledge_stops([task_obj.name])
     task_obj.check_available()
     if episodes is not None and episodes < 1:
         raise UserError(f"--episodes {episodes}: must be >= 1")
@@ -173,7 +161,7 @@ def run_command(
     n_eval_workers = parse_eval_workers(eval_workers)
     workers, n_eval_workers = single_instance_limits([spec.task for spec in specs], launcher, workers, n_eval_workers)
     if acknowledge_stop:
-        _acknowledge_stops([spec.task for spec in specs])
+        acknowledge_stops([spec.task for spec in specs])
     if launcher == "local":
         resolve_device(device)  # slurm/ray: resolved on the node that runs the job
         check_sim_options(specs, options)

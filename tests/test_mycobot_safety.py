@@ -76,6 +76,15 @@ def test_parallel_launches_of_a_real_task_are_refused_in_preflight(args, tmp_pat
     assert not (tmp_path / "r").exists()
 
 
+@pytest.mark.parametrize("args", [["--workers", "2"], ["--launcher", "ray"]])
+def test_parallel_sweeps_of_a_real_task_are_refused_in_preflight(args, tmp_path):
+    result = harness("sweep", "--space", "bc_smoke_test", "--task", "target_grasp_real", "--results", str(tmp_path / "r"), *args, env={}, timeout=120)
+    assert result.returncode == 2, result.stdout + result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "one process commands at a time" in lines[0] and "(valid: " in lines[0]
+    assert not (tmp_path / "r").exists()
+
+
 # -- targets tied to the measured pose ----------------------------------------------------------
 
 
@@ -153,6 +162,36 @@ def test_a_safety_stop_aborts_the_launch_and_the_next_run_refuses_until_acknowle
     assert acknowledged.exit_code == 0, acknowledged.output
     assert "acknowledged: the myCobot on" in acknowledged.output and "workspace breach" in acknowledged.output
     assert not latch_path(fake.port).exists()
+
+
+def test_a_safety_stop_ends_a_sweep_and_the_next_sweep_refuses_until_acknowledged(arm_config, tmp_path):
+    fake, _ = arm_config
+    results = tmp_path / "r"
+    knocked_at: list[int] = []
+
+    def breach() -> None:  # once the first trial's run streams, knock the arm out of the box
+        _when(lambda: any(results.rglob("status.json")), timeout=180)
+        sent = len(fake.sent_coords)
+        _when(lambda: len(fake.sent_coords) > sent + 3, timeout=60)
+        knocked_at.append(len(fake.commands))
+        fake.set_coords([190.0, 0.0, 400.0, -180.0, 0.0, -45.0])
+
+    knock = threading.Thread(target=breach, daemon=True)
+    knock.start()
+    sweep_args = ["sweep", "--space", "bc_smoke_test", "--task", "target_grasp_real", "--trials", "3", "--seeds-per-trial", "1", "--results", str(results)]
+    sweep = harness(*sweep_args, env={"HARNESS_DATA_DIR": str(tmp_path / "data")}, timeout=240)
+    knock.join()
+    assert sweep.returncode == 1, sweep.stdout + sweep.stderr
+    output = " ".join(sweep.stdout.split())
+    assert "safety stop" in output and "workspace breach" in output and "no further trial ran" in output, sweep.stdout
+    first_stop = fake.commands.index(STOP, knocked_at[0])
+    assert SEND_COORDS not in fake.commands[first_stop:]  # no later trial touched the arm
+    assert len(list(results.rglob("status.json"))) == 1  # one run of one trial: the sweep went no further
+    commands = len(fake.commands)
+    again = harness(*sweep_args, env={"HARNESS_DATA_DIR": str(tmp_path / "data")}, timeout=120)
+    assert again.returncode == 2 and len(fake.commands) == commands, again.stdout + again.stderr
+    lines = again.stderr.strip().splitlines()
+    assert len(lines) == 1 and "stopped for safety" in lines[0] and "--acknowledge-stop" in lines[0]
 
 
 # -- every exit stops the arm ---------------------------------------------------------------------

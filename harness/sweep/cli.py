@@ -23,6 +23,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from harness.console.acknowledge import ACKNOWLEDGE_HELP, acknowledge_stops
 from harness.errors import UserError, unknown_choice
 
 if TYPE_CHECKING:  # heavy modules (optuna, torch) are imported when a sweep runs, not with the CLI
@@ -154,11 +155,13 @@ def run_sweep(
 
     from harness.launch import SlurmOptions, check_launcher, default_workers
     from harness.launch.outcomes import job_progress
+    from harness.launch.single_instance import single_instance_limits
     from harness.sweep import launchers as where
     from harness.sweep.outputs import export_study
     from harness.sweep.study import FINISHED_STATES, open_storage, prepare_study, reap_dead_workers, redact
 
     check_launcher(launcher, workers)
+    workers, _ = single_instance_limits([config.task], launcher, workers, None)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     prepared = None
     interrupted: BaseException | None = None
@@ -263,9 +266,13 @@ def sweep_command(
     ray_cpus: Annotated[float, typer.Option(help="CPUs Ray reserves per sweep worker")] = 1.0,
     report_only: Annotated[bool, typer.Option("--report-only", help="only (re)write the study's outputs, run nothing")] = False,
     dry_run: Annotated[bool, typer.Option("--dry-run", help="show the study plan (params, grid points, storage), run nothing")] = False,
+    acknowledge_stop: Annotated[bool, typer.Option("--acknowledge-stop", help=ACKNOWLEDGE_HELP)] = False,
 ) -> None:
     """Optuna sweep (TPE or one-at-a-time grid) over a method's hyperparameters; resumable."""
     from harness.launch import SlurmOptions
+    from harness.launch.single_instance import single_instance_limits
+    from harness.registry import get_task
+    from harness.task_api import HardwareStopped
 
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     config = build_config(method, task, space, trials, seeds_per_trial, budget, storage, study, mode, results, data_dir, device, set_ or [], command, obs_mode=obs_mode)
@@ -276,14 +283,22 @@ def sweep_command(
     slurm = None
     if launcher == "slurm":
         slurm = SlurmOptions.load(slurm_profile, partition=slurm_partition, timeout_min=slurm_time_min, cpus_per_task=slurm_cpus, mem_gb=slurm_mem_gb, gpus_per_node=slurm_gpus)
+    workers, _ = single_instance_limits([config.task], launcher, workers, None)  # a real robot: one worker, here
     if dry_run:
         console.print(plan_table(config))
         return
     from harness.records.writable import check_writable
 
     check_writable(Path(config.results), "--results")
+    if acknowledge_stop:
+        acknowledge_stops([config.task])
+    if not report_only:
+        get_task(config.task).check_available()  # e.g. a real arm's latched safety stop refuses here
     try:
         result = run_sweep(config, launcher, workers, slurm, ray_address, ray_cpus, report_only=report_only)
+    except HardwareStopped as exc:  # the trial's robot stopped for safety: no further trial ran
+        console.print(f"[red]safety stop[/]: {exc}. The sweep stopped (that trial failed, no further trial ran); check the robot, then rerun the same command with --acknowledge-stop.", soft_wrap=True, highlight=False)
+        raise SystemExit(1) from None
     except SweepStopped as stop:
         console.print(summary_table(stop.result, config))
         console.print(f"stopped{': ' + stop.message if stop.message else ''}. The study is resumable: run the same command again (interrupted trials were put back as slots; partial runs resume).")

@@ -22,6 +22,8 @@ gone; any host: its RDB heartbeat is older than the grace period) and enqueues a
 FAIL trials never count toward the cap, so a rerun of the same command completes the study to
 exactly `cap` COMPLETE/PRUNED trials. Trials that failed for real (the method raised) are
 retried the same way on the next rerun, with the reason kept in user_attrs["fail_reason"].
+A trial whose robot stopped for safety (`HardwareStopped`, e.g. the real arm) fails and ends its
+worker: no further trial runs until the operator acknowledges the stop and reruns.
 
 Worker entry point: `python -m harness.sweep.study WORKER_CONFIG.json [--worker-index I]`.
 """
@@ -496,6 +498,7 @@ def _work(config: SweepConfig, worker_index: int, on_trial_done: Callable[[], No
     from harness.plugins import import_modules
     from harness.protocol.budget import get_budget
     from harness.sweep.objective import DuplicateTrial, TrialObjective, TrialSettings
+    from harness.task_api import HardwareStopped
 
     os.environ.update(config.env)
     import_modules(config.imports)
@@ -554,6 +557,10 @@ def _work(config: SweepConfig, worker_index: int, on_trial_done: Callable[[], No
             done["interrupted"] += 1
             if isinstance(exc, JobInterrupted):
                 break
+            raise
+        except HardwareStopped as exc:  # a real robot stopped for safety: no further trial may touch it
+            trial.set_user_attr("fail_reason", f"safety stop: {exc}")
+            study.tell(trial, state=TrialState.FAIL, skip_if_finished=True)
             raise
         except Exception as exc:  # noqa: BLE001 - a failing trial must not stop the sweep
             trial.set_user_attr("fail_reason", f"{type(exc).__name__}: {exc}")
