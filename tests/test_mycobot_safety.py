@@ -121,16 +121,12 @@ def test_a_non_finite_action_stops_the_arm_before_any_command(env):
 # -- a stop latches and ends the launch -----------------------------------------------------------
 
 
-def test_a_safety_stop_aborts_the_launch_and_the_next_run_refuses_until_acknowledged(arm_config, tmp_path):
-    from typer.testing import CliRunner
-
-    from harness import cli
-
-    fake, _ = arm_config
-    results = tmp_path / "r"
+def _knock_out_of_the_box_once_streaming(fake, results) -> tuple[threading.Thread, list[int]]:
+    """A thread that, once the first run (its run folder exists) streams, knocks the arm out of
+    the box; the list gets the index in fake.commands where it did."""
     knocked_at: list[int] = []
 
-    def breach() -> None:  # once the first job streams (its run folder exists), knock the arm out of the box
+    def breach() -> None:
         _when(lambda: any(results.rglob("status.json")), timeout=180)
         sent = len(fake.sent_coords)
         _when(lambda: len(fake.sent_coords) > sent + 3, timeout=60)
@@ -139,6 +135,17 @@ def test_a_safety_stop_aborts_the_launch_and_the_next_run_refuses_until_acknowle
 
     knock = threading.Thread(target=breach, daemon=True)
     knock.start()
+    return knock, knocked_at
+
+
+def test_a_safety_stop_aborts_the_launch_and_the_next_run_refuses_until_acknowledged(arm_config, tmp_path):
+    from typer.testing import CliRunner
+
+    from harness import cli
+
+    fake, _ = arm_config
+    results = tmp_path / "r"
+    knock, knocked_at = _knock_out_of_the_box_once_streaming(fake, results)
     run_args = ["run", "--method", "bc", "--task", "target_grasp_real", "--budget", "smoke", "--results", str(results)]
     run = harness(*run_args, "--seeds", "0-1", "--workers", "1", env={"HARNESS_DATA_DIR": str(tmp_path / "data")}, timeout=240)
     knock.join()
@@ -167,17 +174,7 @@ def test_a_safety_stop_aborts_the_launch_and_the_next_run_refuses_until_acknowle
 def test_a_safety_stop_ends_a_sweep_and_the_next_sweep_refuses_until_acknowledged(arm_config, tmp_path):
     fake, _ = arm_config
     results = tmp_path / "r"
-    knocked_at: list[int] = []
-
-    def breach() -> None:  # once the first trial's run streams, knock the arm out of the box
-        _when(lambda: any(results.rglob("status.json")), timeout=180)
-        sent = len(fake.sent_coords)
-        _when(lambda: len(fake.sent_coords) > sent + 3, timeout=60)
-        knocked_at.append(len(fake.commands))
-        fake.set_coords([190.0, 0.0, 400.0, -180.0, 0.0, -45.0])
-
-    knock = threading.Thread(target=breach, daemon=True)
-    knock.start()
+    knock, knocked_at = _knock_out_of_the_box_once_streaming(fake, results)
     sweep_args = ["sweep", "--space", "bc_smoke_test", "--task", "target_grasp_real", "--trials", "3", "--seeds-per-trial", "1", "--results", str(results)]
     sweep = harness(*sweep_args, env={"HARNESS_DATA_DIR": str(tmp_path / "data")}, timeout=240)
     knock.join()
