@@ -35,6 +35,7 @@ from harness.protocol.rng_state import seed_everything
 from harness.protocol.spec import RunSpec
 from harness.protocol.vector_evaluation import make_eval_vector_env
 from harness.records.atomic_files import write_json_atomic
+from harness.records.checkpoint_file import check_loadable
 from harness.records.device_segments import check_resume, new_segment, recorded_segments
 from harness.records.git_info import harness_commit
 from harness.records.simulator_log import route_mujoco_log
@@ -308,14 +309,18 @@ def _open_run_folder(
 
 def check_resumes(specs: list[RunSpec], results: Path | str, device: str, options: DeviceOptions) -> None:
     """Before launching on this machine: a partial run (with a checkpoint) whose recorded device
-    or sim backend differs from what it would resume on raises the one-line UserError here,
-    rather than as a failed job after the launch (`run_one` checks again under the run's lock)."""
+    or sim backend differs from what it would resume on, or whose checkpoint names code
+    (harness/records/checkpoint_file.py), raises the one-line UserError here, rather than as a
+    failed job after the launch (`run_one` checks again under the run's lock)."""
     device = resolve_device(device)
     store = RunStore(results)
     for spec in specs:
         folder = store.folder(spec)
-        if folder.state() != PARTIAL or not (folder.last_checkpoint.exists() or folder.backup_checkpoint.exists()):
+        checkpoints = [path for path in (folder.last_checkpoint, folder.backup_checkpoint) if path.exists()]
+        if folder.state() != PARTIAL or not checkpoints:
             continue
+        for path in checkpoints:
+            check_loadable(path)
         env_options = get_task(spec.task).sim_options(options.sim_backend, options.render_backend)
         deterministic = resolve_deterministic(device, options.deterministic)
         segment = new_segment(device, deterministic, 1, env_options.get("sim_backend", "cpu"), env_options.get("render_backend", "default"))

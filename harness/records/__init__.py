@@ -1,6 +1,7 @@
 """What a run leaves on disk: its folder, its record files, and the commands that read them.
 
 store.py            the results layout: one folder per run, status, locking, checkpoints with a backup
+checkpoint_file.py  checkpoints load as data, never code (weights_only=True and a short type allow-list)
 atomic_files.py     write-then-rename writes, so a reader never sees a half-written file
 writable.py         pre-flight: can this process write where a command will write?
 csv_log.py          append-only record CSVs (eval.csv, train.csv, selection.csv) that can be cut back

@@ -20,7 +20,6 @@
 from __future__ import annotations
 
 import fcntl
-import io
 import json
 import os
 import shutil
@@ -30,11 +29,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import torch
-
 from harness.errors import UserError
 from harness.protocol.spec import RunSpec
 from harness.records.atomic_files import remove_temporaries_in, temporary_sibling, write_json_atomic
+from harness.records.checkpoint_file import DamagedCheckpoint, checkpoint_bytes, load_checkpoint_file
 
 NEW, PARTIAL, DONE, RUNNING = "new", "partial", "done", "running"
 
@@ -163,11 +161,10 @@ class RunFolder:
 
     def save_checkpoint(self, state: dict[str, Any]) -> None:
         """Write to a temp file, move `last` to `last.prev`, move the temp file to `last`."""
-        buffer = io.BytesIO()
-        torch.save(state, buffer)
+        data = checkpoint_bytes(state)
         tmp = temporary_sibling(self.last_checkpoint)
         with tmp.open("wb") as handle:
-            handle.write(buffer.getvalue())
+            handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
         if self.last_checkpoint.exists():
@@ -175,13 +172,16 @@ class RunFolder:
         os.replace(tmp, self.last_checkpoint)
 
     def load_checkpoint(self) -> dict[str, Any] | None:
-        """The newest readable checkpoint (falls back to the backup if `last` is damaged)."""
+        """The newest readable checkpoint (falls back to the backup if `last` is damaged), loaded
+        as data only (harness/records/checkpoint_file.py). A file that names code raises the
+        one-line UserError instead: a tampered checkpoint is no crash artefact (writes are
+        atomic), so neither the backup nor a fresh start silently replaces it."""
         for path in (self.last_checkpoint, self.backup_checkpoint):
             if not path.exists():
                 continue
             try:
-                return torch.load(path, map_location="cpu", weights_only=False)
-            except Exception:  # noqa: BLE001 - a damaged file: try the backup
+                return load_checkpoint_file(path)
+            except DamagedCheckpoint:
                 continue
         return None
 
