@@ -3,11 +3,13 @@ protocol: in-process crash/resume on the toy task (exact records), and end to en
 CLI on robosuite's lift with a kill -9 mid-run."""
 
 import json
+import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from harness.errors import UserError
 from harness.protocol.spec import RunSpec
 from harness.records.store import PARTIAL, RunStore
 from harness.runner import run_one
@@ -54,6 +56,14 @@ def test_crash_mid_online_resumes_to_identical_records(method, toy_goals, tmp_pa
     folder = RunStore(results).folder(RunSpec(method, "toy_reach", 0, "smoke"))
     assert folder.state() == PARTIAL
     assert folder.load_checkpoint()["harness"]["env_steps"] == 40
+    if method == "sac":  # a checkpoint naming SB3's own pickles (.zip / .pkl, as before #30) is refused, not unpickled
+        shutil.copytree(results, tmp_path / "old")
+        old = RunStore(tmp_path / "old").folder(RunSpec(method, "toy_reach", 0, "smoke"))
+        bundle = old.load_checkpoint()
+        bundle["method"] |= {"sb3_model": "sb3_model-20-40-1.zip", "sb3_replay": "sb3_replay-20-40-1.pkl"}
+        old.save_checkpoint(bundle)
+        with pytest.raises(UserError, match="SB3's pickle format"):
+            _run(method, tmp_path / "old", data_dir, checkpoint_every_s=0.0)
     resumed = _run(method, results, data_dir, checkpoint_every_s=0.0)
     assert resumed.state == "done" and len(folder.status()["resumed_at"]) == 1
     for name, drop in (("eval", ["wall_s", "eval_wall_s"]), ("train", ["wall_s"])):
@@ -61,7 +71,7 @@ def test_crash_mid_online_resumes_to_identical_records(method, toy_goals, tmp_pa
         got = pd.read_csv(resumed.folder / f"{name}.csv").drop(columns=drop)
         pd.testing.assert_frame_equal(ref, got)
     # only the SB3 files of the last checkpoint and its backup are kept
-    assert len(list(folder.checkpoint_dir.glob("sb3_model-*.zip"))) == 2
+    assert len(list(folder.checkpoint_dir.glob("sb3_model-*.pt"))) == 2
 
 
 def test_her_replay_holds_the_logs_as_goal_episodes_with_consistent_relabelling(toy_goals, tmp_path):
@@ -129,7 +139,7 @@ def test_cli_run_kill_9_and_resume_on_lift(method, lift_data, tmp_path):
     killed = killable_harness(*_lift_args(method, results, lift_data), kill="checkpoint:40", env={"HARNESS_CHECKPOINT_EVERY_S": "0"} | ONE_THREAD)
     assert killed.returncode == -9, killed.stderr[-2000:]
     assert RunStore(results).folder(RunSpec(method, "lift", 0, "smoke")).load_checkpoint()["harness"]["env_steps"] == 40
-    assert any(folder.glob("checkpoints/sb3_model-*-40-*.zip"))
+    assert any(folder.glob("checkpoints/sb3_model-*-40-*.pt"))
     assert not (folder / "summary.json").exists()
     resumed = harness(*_lift_args(method, results, lift_data), env=ONE_THREAD)
     assert resumed.returncode == 0, resumed.stderr + resumed.stdout

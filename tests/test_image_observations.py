@@ -99,13 +99,12 @@ def test_bench_encoder_times_both_modes():
 
 
 def test_sac_puts_the_cnn_in_front_of_actor_and_critic(tmp_path, monkeypatch):
-    from stable_baselines3 import SAC
-
-    from methods.her.image_features import ImageFeatures
+    from harness.records.checkpoint_file import load_checkpoint_file
 
     monkeypatch.setenv("HARNESS_TORCH_THREADS", "1")
     outcome = run_one(RunSpec("sac", "toy_reach_rgbd", 1, "smoke"), tmp_path / "results", tmp_path / "data", device="cpu", show_progress=False)
     assert outcome.state == "done"
-    saved = sorted((outcome.folder / "checkpoints").glob("sb3_model-*.zip"))[-1]
-    policy = SAC.load(saved, device="cpu").policy
-    assert isinstance(policy.actor.features_extractor, ImageFeatures) and isinstance(policy.critic.features_extractor, ImageFeatures)
+    saved = sorted((outcome.folder / "checkpoints").glob("sb3_model-*.pt"))[-1]
+    policy = load_checkpoint_file(saved)["parameters"]["policy"]  # the saved SACPolicy's state dict
+    for part in ("actor", "critic"):  # ImageFeatures' CNN (4-d conv weights) in front of each
+        assert any(name.startswith(f"{part}.features_extractor.encoder.") and weight.dim() == 4 for name, weight in policy.items()), part

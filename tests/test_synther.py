@@ -6,7 +6,6 @@ SynthER row filled by `synther` records."""
 from __future__ import annotations
 
 import json
-import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -14,6 +13,7 @@ import pandas as pd
 import pytest
 import torch
 
+from harness.records.checkpoint_file import load_checkpoint_file
 from methods.synther.diffusion import DiffusionSettings, TransitionDiffusion
 from methods.synther.fidelity import fidelity, mean_wasserstein1, nearest_neighbour_dynamics_error
 from methods.synther.normalizer import TransitionNormalizer, Transitions, to_valid_transitions
@@ -145,11 +145,10 @@ def _records(folder):
 
 
 def _final_state(folder):
-    last = torch.load(folder / "checkpoints" / "last.pt", weights_only=False)["method"]
-    diffusion = torch.load(folder / "checkpoints" / last["extra"][0], weights_only=False)
-    with open(folder / "checkpoints" / last["sb3_replay"], "rb") as handle:
-        replay = pickle.load(handle)
-    return diffusion, replay.synthetic
+    last = load_checkpoint_file(folder / "checkpoints" / "last.pt")["method"]
+    diffusion = load_checkpoint_file(folder / "checkpoints" / last["extra"][0])
+    replay = load_checkpoint_file(folder / "checkpoints" / last["sb3_replay"])
+    return diffusion, replay["synthetic"]
 
 
 def test_kill_9_resumes_to_the_records_and_state_of_an_uninterrupted_run(tmp_path):

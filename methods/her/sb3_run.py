@@ -9,8 +9,9 @@
        callback exactly at the budget; evaluations at episode ends when due.
 
 Checkpoints (between episodes only, i.e. when the last collected step ended an episode and its
-gradient step is done): SB3's model and replay buffer are written atomically to versioned files
-in `checkpoints/`, then `ctx.save_checkpoint` records their names; files of older checkpoints
+gradient step is done): SB3's model and replay buffer, as plain data (sb3_state.py: no pickled
+code, loaded with weights_only=True), are written atomically to versioned files in
+`checkpoints/`, then `ctx.save_checkpoint` records their names; files of older checkpoints
 than the backup are deleted. A resumed run re-resets the episode that had just started with the
 same reset seed, so it continues exactly as the uninterrupted run would.
 
@@ -24,17 +25,19 @@ the observations before each action), so each contributes its first T - 1 transi
 
 from __future__ import annotations
 
-import io
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from harness.errors import UserError
 from harness.method_api import TRAIN_RESET_SEED_BASE, TrainContext
 from harness.protocol.rng_state import capture_rng_state, restore_rng_state
 from harness.protocol.vector_evaluation import StatelessEpisodes
 from harness.records.atomic_files import write_bytes_atomic
+from harness.records.checkpoint_file import DamagedCheckpoint, checkpoint_bytes, load_checkpoint_file
+from methods.her.sb3_state import buffer_state, model_state, restore_buffer_state, restore_model_state
 
 TRAIN_COLUMNS = ("phase", "updates", "actor_loss", "critic_loss", "ent_coef", "episode_return", "episode_success")
 LOSS_KEYS = {"actor_loss": "train/actor_loss", "critic_loss": "train/critic_loss", "ent_coef": "train/ent_coef"}
@@ -164,12 +167,9 @@ class Checkpointer:
         folder = ctx.folder.checkpoint_dir
         folder.mkdir(parents=True, exist_ok=True)
         tag = f"{ctx.offline_step}-{ctx.env_steps}-{ctx.train_episodes}"
-        names = [f"sb3_model-{tag}.zip", f"sb3_replay-{tag}.pkl"]
-        model_bytes, replay_bytes = io.BytesIO(), io.BytesIO()
-        self.model.save(model_bytes)
-        self.model.save_replay_buffer(replay_bytes)
-        write_bytes_atomic(folder / names[0], model_bytes.getvalue())
-        write_bytes_atomic(folder / names[1], replay_bytes.getvalue())
+        names = [f"sb3_model-{tag}.pt", f"sb3_replay-{tag}.pt"]
+        write_bytes_atomic(folder / names[0], checkpoint_bytes(model_state(self.model)))
+        write_bytes_atomic(folder / names[1], checkpoint_bytes(buffer_state(self.model.replay_buffer)))
         extra = self.extension.checkpoint_files(tag)
         for name, data in extra.items():
             write_bytes_atomic(folder / name, data)
@@ -180,6 +180,13 @@ class Checkpointer:
         for path in folder.glob("sb3_*"):
             if path.name not in keep:
                 path.unlink(missing_ok=True)
+
+
+def load_sb3_file(path: Path, device: str) -> dict[str, Any]:
+    try:
+        return load_checkpoint_file(path, map_location=device)  # data only: a file naming code is refused
+    except DamagedCheckpoint:
+        raise RuntimeError(f"checkpoint file {path} is damaged") from None
 
 
 def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpointer, extension: SB3Extension) -> Any:
@@ -231,19 +238,22 @@ def train_sb3(ctx: TrainContext, goal_conditioned: bool, extension: SB3Extension
     env = ctx.goal_env(flat_env) if goal_conditioned else flat_env
     vec_env = DummyVecEnv([lambda: Monitor(env)])
     folder = ctx.folder.checkpoint_dir
+    model = SAC("MultiInputPolicy" if goal_conditioned else "MlpPolicy", vec_env, **extension.sac_kwargs(sac_kwargs(cfg, ctx, goal_conditioned)))
     if saved is None:
-        model = SAC("MultiInputPolicy" if goal_conditioned else "MlpPolicy", vec_env, **extension.sac_kwargs(sac_kwargs(cfg, ctx, goal_conditioned)))
         model.action_space.seed(ctx.spec.seed)
         added = load_offline_logs(model, ctx, env if goal_conditioned else None)
         ctx.log(f"replay buffer: {added} offline transitions from {len(ctx.dataset.trajectories)} logged episodes (capacity {model.buffer_size})")
         extension.after_logs_loaded(model)
         kept: list[list[str]] = []
     else:
+        pickled = [n for n in (saved["sb3_model"], saved["sb3_replay"]) if not n.endswith(".pt")]
+        if pickled:
+            raise UserError(f"checkpoint {folder / 'last.pt'} names SB3 files in SB3's pickle format ({', '.join(pickled)}, written before checkpoints became data only): records never run code, so the run does not resume from them; move {folder} away to start the run over")
         missing = [n for n in (saved["sb3_model"], saved["sb3_replay"]) if not (folder / n).exists()]
         if missing:
             raise RuntimeError(f"checkpoint names SB3 file(s) {missing} that are not in {folder}")
-        model = SAC.load(folder / saved["sb3_model"], env=vec_env, device=ctx.device, force_reset=False)
-        model.load_replay_buffer(folder / saved["sb3_replay"], truncate_last_traj=False)
+        restore_model_state(model, load_sb3_file(folder / saved["sb3_model"], ctx.device))
+        restore_buffer_state(model.replay_buffer, load_sb3_file(folder / saved["sb3_replay"], "cpu"))
         kept = saved["kept"]
         extension.restore([folder / n for n in saved.get("extra", [])])
         restore_rng_state(rng)

@@ -2,8 +2,9 @@
 
 The real part is SB3's own ReplayBuffer (offline logs + online transitions; only these are the
 diffusion model's training data and only online ones count as env steps). The synthetic store
-is replaced wholesale at each refill. The buffer pickles with its synthetic store, so a
-checkpoint's replay file restores both.
+is replaced wholesale at each refill. The synthetic store is part of the buffer's state, so a
+checkpoint's replay file (methods/her/sb3_state.py) restores both; `Transitions` is allow-listed
+for checkpoints (it holds arrays only).
 """
 
 from __future__ import annotations
@@ -15,7 +16,10 @@ import torch
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 
+from harness.records.checkpoint_file import allow_in_checkpoints
 from methods.synther.normalizer import Transitions
+
+allow_in_checkpoints(Transitions)
 
 
 class MixedReplayBuffer(ReplayBuffer):

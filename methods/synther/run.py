@@ -11,8 +11,8 @@
 Synthetic transitions are never env steps: the budget, the evaluation and the checkpoints are
 the harness's, through train_sb3. Each retrain writes one train.csv row (phase `retrain`) with
 its fidelity (fidelity.py) and its cost (diffusion_s: training, sample_s: generation).
-Checkpoints hold the synthetic store (pickled with the replay buffer) and the last diffusion
-model with its EMA (`sb3_diffusion-*.pt`).
+Checkpoints hold the synthetic store (with the replay buffer's state) and the last diffusion
+model with its EMA (`sb3_diffusion-*.pt`), all as data (loaded with weights_only=True).
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ import torch
 
 from harness.errors import UserError
 from harness.method_api import TrainContext
+from harness.records.checkpoint_file import load_checkpoint_file
 from methods.her.sb3_run import SB3Extension, train_sb3
 from methods.synther.diffusion import DiffusionSettings, TransitionDiffusion
 from methods.synther.fidelity import fidelity
@@ -79,7 +80,7 @@ class SynthERExtension(SB3Extension):
         for path in files:
             if not path.exists():
                 raise RuntimeError(f"checkpoint names {path.name} that is not in {path.parent}")
-            state = torch.load(path, map_location=self.ctx.device, weights_only=False)
+            state = load_checkpoint_file(path, map_location=self.ctx.device)  # data only: a file naming code is refused
             self.diffusion = TransitionDiffusion(state["net"]["proj.weight"].shape[1], self.settings, self.ctx.device)
             self.diffusion.load_state_dict(state)
 
