@@ -3,6 +3,11 @@ register more methods, tasks or benchmarks (`$HARNESS_IMPORTS`, comma-separated,
 `tests.toy_task`), and a job file's own `imports` list. The one home of that list: discovery
 (harness/registry.py) and every job (harness/launch/job_file.py, the sweep workers) read it here.
 
+A job file is data, not code (issue #30): the modules its `imports` names must be ones the
+launching process imports itself (`check_job_imports`): the process's own $HARNESS_IMPORTS, or
+the list a launcher hands its workers in memory, or a module already imported (importing it again
+runs nothing). A job file cannot make a worker import a module from its current directory.
+
 A name the layout of issue #29 moved still imports, for one release, as its new module with a
 DeprecationWarning (`MOVED_MODULES`), so job files and `$HARNESS_IMPORTS` written before keep working.
 """
@@ -11,6 +16,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import sys
 import warnings
 
 from harness.errors import UserError
@@ -48,6 +54,17 @@ MOVED_MODULES = {
 def default_imports() -> list[str]:
     """Extra modules every worker imports before running (plugins): $HARNESS_IMPORTS, comma-separated."""
     return [m.strip() for m in os.environ.get("HARNESS_IMPORTS", "").split(",") if m.strip()]
+
+
+def check_job_imports(imports: list[str], source: str, allowed: list[str] | None = None) -> None:
+    """Raises UserError unless every module in `imports` (a job file's, from `source`) is in
+    `allowed` (default: this process's $HARNESS_IMPORTS) or already imported in this process."""
+    allowed = default_imports() if allowed is None else list(allowed)
+    permitted = set(allowed) | {MOVED_MODULES.get(name, name) for name in allowed}
+    for name in imports:
+        if name not in permitted and MOVED_MODULES.get(name, name) not in sys.modules:
+            valid = ", ".join(sorted(permitted)) or "none: $HARNESS_IMPORTS is empty"
+            raise UserError(f"{source}: imports {name!r}, which the launching process does not import (valid: {valid}); a job file may name only modules of the launcher's $HARNESS_IMPORTS")
 
 
 def import_modules(modules: list[str]) -> None:

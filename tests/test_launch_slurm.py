@@ -41,7 +41,7 @@ def test_preempted_task_is_requeued_and_resumes_from_its_checkpoint(results_dir,
     job = JobFile(spec, str(results_dir), str(data_dir), "cpu", imports=["tests.toy_task"], env={"HARNESS_QUIET": "1", "HARNESS_TORCH_THREADS": "1"})
     path = job.write()
     executor = make_executor(SlurmOptions.load("local_test"), results_dir / "_launch" / "slurm" / "%j", None)
-    sjob = executor.submit(SlurmJob(), str(path))
+    sjob = executor.submit(SlurmJob(["tests.toy_task"]), str(path))  # the modules this launcher imports
     folder = RunStore(results_dir).folder(spec)
     deadline = time.monotonic() + 120
     while not folder.last_checkpoint.exists():

@@ -49,7 +49,7 @@ def make_config(tmp_path, data_dir, url, study, trials):
 
 def start_workers(config, n):
     path = config.write()
-    env = dict(os.environ, PYTHONPATH=str(REPO))
+    env = dict(os.environ, PYTHONPATH=str(REPO), HARNESS_IMPORTS="tests.toy_task")  # the modules its config may name
     return [
         subprocess.Popen([sys.executable, "-m", "harness.sweep.study", str(path), "--worker-index", str(i)], cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         for i in range(n)

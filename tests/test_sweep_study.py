@@ -68,7 +68,7 @@ def wait_for(predicate, timeout=120, procs=()):
 
 
 def start_workers(config_path, n):
-    env = dict(os.environ, PYTHONPATH=str(REPO))
+    env = dict(os.environ, PYTHONPATH=str(REPO), HARNESS_IMPORTS="tests.toy_task")  # the modules its config may name
     return [
         subprocess.Popen([sys.executable, "-m", "harness.sweep.study", str(config_path), "--worker-index", str(i)], cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         for i in range(n)

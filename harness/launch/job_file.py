@@ -33,7 +33,7 @@ from typing import Any
 
 from harness.errors import UserError
 from harness.launch.outcomes import DONE_NOW, FAILED, INTERRUPTED, NOT_STARTED, SKIPPED, JobOutcome, outcome_from_folder
-from harness.plugins import import_modules
+from harness.plugins import check_job_imports, import_modules
 from harness.protocol.spec import RunSpec
 from harness.records.atomic_files import write_json_atomic
 from harness.task_api import HardwareStopped
@@ -84,19 +84,28 @@ class JobFile:
             command=data.get("command", ""),
             dataset_path=data.get("dataset_path"),
             imports=list(data.get("imports") or []),
-            env={str(k): str(v) for k, v in (data.get("env") or {}).items()},
+            env=checked_env({str(k): str(v) for k, v in (data.get("env") or {}).items()}, "job file"),
             options=dict(data.get("options") or {}),
         )
 
     @classmethod
-    def read(cls, path: Path | str) -> JobFile:
+    def read(cls, path: Path | str, allowed_imports: list[str] | None = None) -> JobFile:
+        """The job in `path`, checked as untrusted data: HARNESS_* env only, and imports only
+        of the modules the launching process imports (`allowed_imports`, default $HARNESS_IMPORTS)."""
         try:
             data = json.loads(Path(path).read_text())
         except FileNotFoundError:
             raise UserError(f"job file {path}: no such file") from None
         except json.JSONDecodeError as exc:
             raise UserError(f"job file {path}: not JSON ({exc})") from None
-        return cls.from_dict(data)
+        if not isinstance(data, dict):
+            raise UserError(f"job file {path}: not a JSON object")
+        try:
+            job = cls.from_dict(data)
+        except UserError as exc:
+            raise UserError(f"job file {path}: {exc}") from None
+        check_job_imports(job.imports, f"job file {path}", allowed_imports)
+        return job
 
     def path_under(self, results: Path | str) -> Path:
         return Path(results) / JOBS_DIR / f"{self.spec.run_id}.json"
@@ -105,6 +114,15 @@ class JobFile:
         path = self.path_under(self.results)
         write_json_atomic(path, self.to_dict())
         return path
+
+
+def checked_env(env: dict[str, str], source: str) -> dict[str, str]:
+    """`env` if it sets only HARNESS_* variables (the worker's settings); anything else
+    (LD_PRELOAD, PATH, PYTHONPATH, ...) would reach the worker and its children: UserError."""
+    for name in env:
+        if not name.startswith("HARNESS_"):
+            raise UserError(f"environment variable {name!r} in the {source}'s env: only HARNESS_* variables are allowed (e.g. HARNESS_QUIET, HARNESS_TORCH_THREADS)")
+    return env
 
 
 # --- interruption: the launcher stops a worker with SIGTERM (or the user with Ctrl-C)
@@ -212,8 +230,10 @@ def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply
     return JobOutcome(spec.run_id, state, reason, str(outcome.folder), summary.get("final_success_once"), summary.get("wall_s"), host, os.getpid(), launcher, device=outcome.device)
 
 
-def run_job_file(path: Path | str, launcher: str = "") -> JobOutcome:
-    return run_job(JobFile.read(path), launcher)
+def run_job_file(path: Path | str, launcher: str = "", allowed_imports: list[str] | None = None) -> JobOutcome:
+    """`allowed_imports`: the modules the launcher imports (handed over in memory); default this
+    process's $HARNESS_IMPORTS, which a worker inherits from the process that started it."""
+    return run_job(JobFile.read(path, allowed_imports), launcher)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -100,16 +100,21 @@ except ImportError:  # submitit is only needed for --launcher slurm
 
 
 class SlurmJob(_Checkpointable):  # type: ignore[misc,valid-type]
-    """One array task: runs a job file. On preemption/timeout, resubmits itself (same file)."""
+    """One array task: runs a job file. On preemption/timeout, resubmits itself (same file).
+    `imports`: the modules the submitting process imports, the only ones a job file may name
+    (default: the task's $HARNESS_IMPORTS, which Slurm exports from the submitting shell)."""
+
+    def __init__(self, imports: list[str] | None = None) -> None:
+        self.imports = None if imports is None else list(imports)
 
     def __call__(self, job_file: str) -> dict[str, Any]:
-        return run_job_file(job_file, launcher=LAUNCHER).to_dict()
+        return run_job_file(job_file, launcher=LAUNCHER, allowed_imports=self.imports).to_dict()
 
     def checkpoint(self, job_file: str) -> Any:
         from submitit.helpers import DelayedSubmission
 
         try:
-            job = JobFile.read(job_file)
+            job = JobFile.read(job_file, self.imports)
             from harness.records.store import RunStore
 
             folder = RunStore(job.results).folder(job.spec)
@@ -173,7 +178,8 @@ def _failure_reason(exc: BaseException) -> str:
 def run_slurm(jobs: list[tuple[Path, JobFile]], options: SlurmOptions, workers: int | None, progress: JobProgress, results: Path) -> list[JobOutcome]:
     folder = Path(options.folder) if options.folder else Path(results) / "_launch" / "slurm"
     executor = make_executor(options, folder / "%j", workers)
-    submitted = executor.map_array(SlurmJob(), [str(path.resolve()) for path, _ in jobs])
+    imports = sorted({name for _, job in jobs for name in job.imports})  # this process's own JobFiles
+    submitted = executor.map_array(SlurmJob(imports), [str(path.resolve()) for path, _ in jobs])
     ids = sorted({job.job_id.split("_")[0] for job in submitted})
     progress.note(f"submitted {len(submitted)} task(s) as job {', '.join(ids)}")
     outcomes: dict[int, JobOutcome] = {}

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.launch.outcomes import JobProgress
+from harness.plugins import default_imports
 from harness.sweep.study import FINISHED_STATES, PARENT_PID_ENV, SweepConfig, open_storage
 
 STOP_GRACE_S = 30.0
@@ -88,6 +89,8 @@ def worker_pythonpath(existing: str) -> str:
 
 def run_local_workers(config_path: Path, config: SweepConfig, workers: int, watcher: StudyWatcher) -> list[int]:
     env = dict(os.environ) | config.env
+    # the workers read the config from disk: the modules it may name are this process's own
+    env["HARNESS_IMPORTS"] = ",".join(dict.fromkeys(default_imports() + list(config.imports)))
     env["PYTHONPATH"] = worker_pythonpath(env.get("PYTHONPATH", ""))
     env[PARENT_PID_ENV] = str(os.getpid())  # each worker dies with this process (no orphans after kill -9)
     procs: list[subprocess.Popen] = []
@@ -133,12 +136,16 @@ except ImportError:
 
 
 class SlurmSweepWorker(_Checkpointable):  # type: ignore[misc,valid-type]
-    """One array task = one sweep worker; on preemption it puts its slot back and is requeued."""
+    """One array task = one sweep worker; on preemption it puts its slot back and is requeued.
+    `imports`: the submitting process's modules, the only ones the config file may name."""
+
+    def __init__(self, imports: list[str] | None = None) -> None:
+        self.imports = None if imports is None else list(imports)
 
     def __call__(self, config_path: str, worker_index: int) -> dict[str, int]:
         from harness.sweep.study import run_worker
 
-        return run_worker(SweepConfig.read(config_path), worker_index, handle_signals=False)
+        return run_worker(SweepConfig.read(config_path, self.imports), worker_index, handle_signals=False)
 
     def checkpoint(self, config_path: str, worker_index: int) -> Any:
         from submitit.helpers import DelayedSubmission
@@ -154,7 +161,7 @@ def run_slurm_workers(config_path: Path, config: SweepConfig, workers: int, opti
 
     folder = Path(options.folder) if options.folder else config.out_dir / "slurm"
     executor = make_executor(options, folder / "%j", workers)
-    jobs = executor.map_array(SlurmSweepWorker(), [str(config_path.resolve())] * workers, list(range(workers)))
+    jobs = executor.map_array(SlurmSweepWorker(list(config.imports)), [str(config_path.resolve())] * workers, list(range(workers)))
     ids = sorted({j.job_id.split("_")[0] for j in jobs})
     watcher.progress.note(f"submitted {workers} worker(s) as Slurm job {', '.join(ids)}")
     try:

@@ -50,6 +50,8 @@ import optuna
 from optuna.trial import TrialState
 
 from harness.errors import UserError
+from harness.launch.job_file import checked_env
+from harness.plugins import check_job_imports
 
 LIVE_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING, TrialState.WAITING)
 FINISHED_STATES = (TrialState.COMPLETE, TrialState.PRUNED)
@@ -102,8 +104,14 @@ class SweepConfig:
         return path
 
     @classmethod
-    def read(cls, path: Path | str) -> SweepConfig:
-        return cls.from_dict(json.loads(Path(path).read_text()))
+    def read(cls, path: Path | str, allowed_imports: list[str] | None = None) -> SweepConfig:
+        """The worker config in `path`, checked as a job file is (harness/launch/job_file.py):
+        HARNESS_* env only, imports only of the launching process's (`allowed_imports`, default
+        $HARNESS_IMPORTS)."""
+        config = cls.from_dict(json.loads(Path(path).read_text()))
+        checked_env(config.env, f"sweep config {path}")
+        check_job_imports(config.imports, f"sweep config {path}", allowed_imports)
+        return config
 
     def space(self) -> Any:
         from harness.sweep.space import load_space
