@@ -187,3 +187,18 @@ def test_sweep_command_through_typer(tmp_path, data_dir):
 def test_redact_hides_passwords():
     assert redact("postgresql://me:s3cr3t@db:5432/optuna") == "postgresql://me:***@db:5432/optuna"
     assert redact("postgresql://me@db/optuna") == "postgresql://me@db/optuna"
+
+
+@pytest.mark.parametrize(
+    "url, shown",
+    [
+        ("postgresql://me:p@ss@db:5432/optuna", "postgresql://me:***@db:5432/optuna"),  # '@' in the password: none of it shows
+        ("postgresql://me:a@b@c@db/optuna", "postgresql://me:***@db/optuna"),
+        ("postgresql://db/optuna?user=me&password=hunter2", "postgresql://db/optuna?user=me&password=***"),
+        ("postgresql://db/optuna?Password=hunter2&sslmode=require", "postgresql://db/optuna?Password=***&sslmode=require"),
+        ("cannot open postgresql://me:x@y@db/o?pwd=z (OperationalError)", "cannot open postgresql://me:***@db/o?pwd=*** (OperationalError)"),
+    ],
+)
+def test_redact_hides_query_string_passwords_and_passwords_holding_at_signs(url, shown):
+    assert redact(url) == shown
+    assert not any(secret in redact(url) for secret in ("ss@", "hunter2", "b@c", "x@y", "=z"))

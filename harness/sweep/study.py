@@ -127,8 +127,11 @@ def is_url(storage: str) -> bool:
 
 
 def redact(text: str) -> str:
-    """Hide passwords in storage URLs (`postgresql://user:secret@host` -> `user:***@host`)."""
-    return re.sub(r"(://[^:/@\s]+):[^@\s]+@", r"\1:***@", text)
+    """Hide passwords in storage URLs: `postgresql://user:secret@host` -> `user:***@host` (a
+    password holding `@`: up to the URL's last `@`, so no part of it shows; the host may then hide
+    too, which errs on the safe side) and `?password=secret` / `&password=` query values."""
+    text = re.sub(r"(://[^:/@\s]+):\S*@", r"\1:***@", text)
+    return re.sub(r"([?&](?:password|passwd|pwd)=)[^&#\s]*", r"\1***", text, flags=re.IGNORECASE)
 
 
 def default_storage(results: Path | str, study: str) -> str:
