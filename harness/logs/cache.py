@@ -168,4 +168,19 @@ def load_user_logs(path: Path, expected_obs_dim: int, expected_act_dim: int, obs
         raise UserError(
             f"dataset {path}: obs/act dims {dataset.obs_dim}/{dataset.act_dim} do not match the task's {expected_obs_dim}/{expected_act_dim}"
         )
+    check_actions_in_range(path, dataset)
     return dataset
+
+
+def check_actions_in_range(path: Path, dataset: OfflineDataset) -> None:
+    """A task's actions are finite and in [-1, 1] (the Box every task declares): a user's
+    dataset with NaN, inf or |a| > 1 would train a method on actions it can never take."""
+    for index, trajectory in enumerate(dataset.trajectories):
+        actions = np.asarray(trajectory.actions, dtype=np.float64)
+        bad = ~np.isfinite(actions) | (np.abs(actions) > 1.0)
+        if bad.any():
+            step, dim = (int(i) for i in np.argwhere(bad)[0])
+            raise UserError(
+                f"dataset {path}: episode {index} step {step} has action[{dim}] = {float(actions[step, dim]):g} "
+                f"({int(bad.sum())} bad value(s) in all); actions must be finite and in [-1, 1]"
+            )
