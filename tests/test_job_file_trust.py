@@ -48,7 +48,7 @@ def test_a_job_file_may_import_only_the_launching_process_modules(tmp_path, monk
     with pytest.raises(UserError, match="'planted_plugin'"):
         JobFile.read(path)
     assert not marker.exists() and "planted_plugin" not in sys.modules
-    assert JobFile.read(_job(tmp_path, imports=["tests.toy_task"])).imports == ["tests.toy_task"]  # already imported here
+    assert JobFile.read(_job(tmp_path / "other", imports=["tests.toy_task"])).imports == ["tests.toy_task"]  # already imported here
     assert JobFile.read(path, allowed_imports=["planted_plugin"]).imports[-1] == "planted_plugin"  # a launcher's own list
     monkeypatch.setenv("HARNESS_IMPORTS", "planted_plugin")
     assert JobFile.read(path).imports[-1] == "planted_plugin"
@@ -63,7 +63,9 @@ def test_the_worker_refuses_a_job_naming_a_module_planted_in_its_directory_exit_
     env = {k: v for k, v in os.environ.items() if k != "HARNESS_IMPORTS"} | {"PYTHONPATH": str(ROOT)}
     result = subprocess.run([sys.executable, "-m", "harness.launch.job_file", str(path)], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120)
     assert result.returncode == 2, result.stderr + result.stdout
-    assert len(result.stderr.strip().splitlines()) == 1 and "planted_plugin" in result.stderr
+    # runpy's RuntimeWarning (harness.launch imports job_file before `-m` runs it) is not the harness's output
+    lines = [line for line in result.stderr.strip().splitlines() if "RuntimeWarning" not in line]
+    assert len(lines) == 1 and "planted_plugin" in lines[0]
     assert not marker.exists() and not (tmp_path / "results" / SPEC.run_id).exists()
 
 

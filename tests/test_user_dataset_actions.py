@@ -25,7 +25,7 @@ def _dataset(path, bad_action=None):
         obs = rng.normal(size=(5, 4)).astype(np.float32)
         episodes.append({"obs": obs, "next_obs": obs, "actions": actions, "rewards": np.zeros(5, np.float32), "states": np.zeros((5, 4)), "stages": np.zeros(5, np.int64),
                          "successes": np.zeros(5, bool), "quality": "expert", "reset_seed": index})
-    write_dataset(path, episodes, [("flat", 4)], {"task": "toy_reach"})
+    write_dataset(path, episodes, [("object", 2), ("robot0_eef_pos", 2)], {"task": "toy_reach"})  # toy_reach's observation keys
     return path
 
 
