@@ -69,6 +69,9 @@ def list_command() -> None:
     budgets = load_budgets()
     values = {f: [str(getattr(b, f) if getattr(b, f) is not None else "task") for b in budgets.values()] for f in fields}
     console.print(transposed_table("budget profiles (horizon task: each task's own)", "setting", list(budgets), values))
+    powered = [f"{name} {b.final_eval_episodes}" for name, b in budgets.items() if b.final_eval_episodes is not None]
+    said = f"{', '.join(powered)}; eval_episodes in the others" if powered else "eval_episodes in every profile"
+    console.print(f"final evaluation episodes (final_eval_episodes): {said}", soft_wrap=True, highlight=False)
 
 
 @app.command("data")

@@ -179,13 +179,16 @@ class TrainContext:
         """Run the protocol's evaluation if an eval point has been reached; record one row.
 
         If one episode crossed several eval points, one evaluation is recorded at the last of them.
+        The last evaluation (the headline's) runs the budget's final_episodes episodes, the others
+        eval_episodes; all reset with the seeds eval_seed_base + i.
         """
         if not self.eval_due():
             return None
         points = self.budget.eval_points()
         while self.evals_done + 1 < len(points) and self.env_steps >= points[self.evals_done + 1]:
             self.evals_done += 1
-        metrics, eval_wall_s = self._protocol_evaluation(policy)
+        final = self.evals_done == len(points) - 1  # the headline's evaluation: budget.final_episodes episodes
+        metrics, eval_wall_s = self._protocol_evaluation(policy, final)
         row = {
             "env_steps": points[self.evals_done],
             "env_steps_actual": self.env_steps,
@@ -210,7 +213,7 @@ class TrainContext:
 
     def evaluate_variant(self, name: str, policy: Policy, **extra: float) -> dict[str, Any]:
         """Evaluate another deployable policy of the method (e.g. a distilled one) with the protocol's
-        evaluator and seeds, outside the schedule; one variants.csv row (`extra`: the method's numbers
+        evaluator and seeds (eval_episodes of them), outside the schedule; one variants.csv row (`extra`: the method's numbers
         about it). summary.json's `variants` holds each name's last row; the headline stays eval.csv's."""
         metrics, eval_wall_s = self._protocol_evaluation(policy)
         row = {"variant": name, "env_steps": self.env_steps} | {k: metrics[k] for k in ("success_once", "success_at_end", "return", "return_std", "length", "max_stage")}
@@ -221,10 +224,10 @@ class TrainContext:
         self.log(f"variant {name} eval @ {self.env_steps} env steps: success_once={row['success_once']:.2f} return={row['return']:.2f}")
         return row
 
-    def _protocol_evaluation(self, policy: Policy) -> tuple[dict[str, float], float]:
+    def _protocol_evaluation(self, policy: Policy, final: bool = False) -> tuple[dict[str, float], float]:
         started = time.monotonic()
         with section("eval_other"):
-            metrics = self._evaluator.evaluate(policy, self.budget.eval_seeds())
+            metrics = self._evaluator.evaluate(policy, self.budget.eval_seeds(final))
         return metrics, round(time.monotonic() - started, 3)
 
     # records

@@ -242,6 +242,23 @@ def test_real_methods_get_the_same_evaluation_and_training_reset_seeds(method, s
     assert seeds["train"] == [1_000_000 * (seed + 1) + j for j in range(2)]
 
 
+@pytest.mark.parametrize("method", ["scripted", "dt"])  # one by one, and the batched evaluator (dt)
+def test_the_final_evaluation_runs_final_eval_episodes_with_the_fixed_seeds(method, tmp_path, monkeypatch):
+    import harness.protocol.budget as budget_module
+
+    profiles = budget_module.load_budgets() | {"smoke": SMOKE.with_fields(final_eval_episodes=5)}
+    monkeypatch.setattr(budget_module, "load_budgets", lambda text=None: profiles)
+    outcome = _run(method, 0, tmp_path)
+    assert outcome.state == "done"
+    evals = pd.read_csv(outcome.folder / "eval.csv")
+    assert list(evals["episodes"]) == [2, 2, 5]  # the earlier evaluations keep their count
+    # eval_seed_base + i for every evaluation; the final's first two are every other evaluation's
+    # (None: a padding sub-env of the batched evaluator's last wave, whose episode is never read)
+    assert [s for s in _reset_seeds()["eval"] if s is not None] == [100_000, 100_001] * 2 + [100_000 + i for i in range(5)]
+    if method == "scripted":
+        assert list(evals["success_once"]) == [1.0, 1.0, 0.0]
+
+
 def test_the_training_env_refuses_step_n_plus_1_and_the_run_fails_with_why(tmp_path):
     with pytest.raises(BudgetExhausted, match=f"online env-step budget {SMOKE.online_steps} is spent"):
         _run("steps_past_the_budget", 0, tmp_path)

@@ -37,6 +37,12 @@ def test_budgets_load_and_are_consistent():
     assert get_budget("quick").horizon_for("lift", 150) == 150
     with pytest.raises(UserError, match="unknown budget 'huge'"):
         get_budget("huge")
+    assert all(b.final_eval_episodes is None and b.final_episodes == b.eval_episodes for b in budgets.values())  # as before the field
+    powered = smoke.with_fields(final_eval_episodes=5)
+    assert powered.eval_seeds() == [100000, 100001] and powered.eval_seeds(final=True) == [100000 + i for i in range(5)]
+    for bad in (0, 2.5, True, "100"):
+        with pytest.raises(UserError, match="final_eval_episodes .* is not an int >= 1"):
+            smoke.with_fields(final_eval_episodes=bad)
 
 
 def test_overrides_are_type_checked():

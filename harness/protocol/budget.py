@@ -1,4 +1,4 @@
-"""Budget profiles (smoke / quick / paper) loaded from `harness/protocol/budgets.yaml`."""
+"""Budget profiles (smoke / quick / medium / medium_long / paper) loaded from `harness/protocol/budgets.yaml`."""
 
 from __future__ import annotations
 
@@ -27,6 +27,7 @@ class Budget:
     eval_every: int
     eval_episodes: int
     eval_seed_base: int = 100_000
+    final_eval_episodes: int | None = None  # the last evaluation's episodes; None: eval_episodes, as every other evaluation
     horizon: int | dict[str, int] | None = None
     end_on_success: bool = False  # the episode also ends at its first success (harness/protocol/episode_end.py)
     success_credit: str = "none"  # none | remaining: the success step also earns max_step_reward * (horizon - t)
@@ -50,8 +51,16 @@ class Budget:
         points = list(range(0, self.online_steps, self.eval_every))
         return points + [self.online_steps]
 
-    def eval_seeds(self) -> list[int]:
-        return [self.eval_seed_base + i for i in range(self.eval_episodes)]
+    @property
+    def final_episodes(self) -> int:
+        """Episodes of the last evaluation (the headline's): final_eval_episodes, else eval_episodes."""
+        return self.eval_episodes if self.final_eval_episodes is None else int(self.final_eval_episodes)
+
+    def eval_seeds(self, final: bool = False) -> list[int]:
+        """Reset seeds of an evaluation: eval_seed_base + i for its episodes i. The last evaluation
+        (`final`) has final_episodes of them, so its first eval_episodes are every other one's."""
+        episodes = self.final_episodes if final else self.eval_episodes
+        return [self.eval_seed_base + i for i in range(episodes)]
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -77,6 +86,9 @@ def _check(name: str, raw: dict[str, Any]) -> Budget:
     for key in ("dataset_episodes", "online_steps", "eval_every", "eval_episodes"):
         if int(getattr(budget, key)) < 1:
             raise UserError(f"budget {name!r}: {key} must be >= 1, got {getattr(budget, key)}")
+    final = budget.final_eval_episodes
+    if final is not None and (isinstance(final, bool) or not isinstance(final, int) or final < 1):
+        raise UserError(f"budget {name!r}: final_eval_episodes {final!r} is not an int >= 1 (valid: null for eval_episodes, or e.g. 100)")
     if budget.offline_steps < 0:
         raise UserError(f"budget {name!r}: offline_steps must be >= 0")
     bad = set(budget.dataset_mix) - set(QUALITY_LEVELS)

@@ -9,6 +9,11 @@
 #   online_steps      online env-step budget (training rollouts only; evaluation is not counted)
 #   eval_every        evaluate after every this many online env steps (and at 0 and at the end)
 #   eval_episodes     evaluation episodes, reset with the fixed seeds eval_seed_base + i
+#   final_eval_episodes  the last evaluation's episodes (the headline's), reset with the same
+#                     seeds eval_seed_base + i, so its first eval_episodes are every other
+#                     evaluation's; null (default): eval_episodes. More episodes there buy power
+#                     for the headline number at the cost of one longer evaluation per run
+#                     (`harness plan` says how many a comparison needs)
 #   horizon           null: the task's own horizon; an int: that horizon for every task;
 #                     a mapping task -> int
 #   end_on_success    false (default): episodes run to the horizon; true: an episode also ends
@@ -27,6 +32,9 @@
 # (numbers the paper does not state are our choices; each is explained in README.md).
 # paper ends episodes on success with the remaining steps credited, as the paper does; the others
 # run to the horizon, as their committed records do (README "Episode end" has the measurement).
+# Every profile keeps final_eval_episodes null (its final evaluation as long as the others), so
+# that runs recorded before the field existed stay the same protocol as new ones; a powered final
+# evaluation (e.g. final_eval_episodes: 100 at medium) is a protocol change of its own.
 
 smoke:
   dataset_episodes: 4
@@ -37,6 +45,7 @@ smoke:
   eval_every: 40
   eval_episodes: 2
   eval_seed_base: 100000
+  final_eval_episodes: null
   horizon: 40
   end_on_success: false
   success_credit: none
@@ -50,6 +59,7 @@ quick:
   eval_every: 1500
   eval_episodes: 10
   eval_seed_base: 100000
+  final_eval_episodes: null
   horizon: null
   end_on_success: false
   success_credit: none
@@ -66,6 +76,7 @@ medium:
   eval_every: 3000
   eval_episodes: 20
   eval_seed_base: 100000
+  final_eval_episodes: null
   horizon: null
   end_on_success: false
   success_credit: none
@@ -84,6 +95,7 @@ medium_long:
   eval_every: 6000
   eval_episodes: 20
   eval_seed_base: 100000
+  final_eval_episodes: null
   horizon: null
   end_on_success: false
   success_credit: none
@@ -97,6 +109,7 @@ paper:
   eval_every: 15000
   eval_episodes: 50
   eval_seed_base: 100000
+  final_eval_episodes: null
   horizon: null
   end_on_success: true
   success_credit: remaining
