@@ -40,6 +40,8 @@ def test_headline_says_e2dt_beats_dt_only_when_the_ci_of_p_excludes_one_half(tmp
     assert "E²DT beats DT" in table and "no detectable difference" in table
     index = report.files["index.md"].decode()
     assert index.index("## Headline: does E²DT beat DT?") < index.index("## The paper's tables")
+    # beside it (harness/report/detectable.py): what the records could detect, the secondary measures
+    assert index.index("E²DT vs DT per task") < index.index("what these records could detect") < index.index("secondary measures beside success") < index.index("## The paper's tables")
 
 
 def test_verdict_reads_the_ci_of_p():

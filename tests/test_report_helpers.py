@@ -30,9 +30,12 @@ def write_run(
     commit: str = "0123456789abcdef",
     points: tuple[int, ...] = EVAL_POINTS,
     state: str = "done",
+    eval_columns: dict | None = None,
+    summary: dict | None = None,
 ) -> RunFolder:
     """One run record: spec.json, config.json, status.json, eval.csv (success_once = curve at
-    `points`), selection.csv (rows given), summary.json (final_success_once = curve[-1])."""
+    `points`; `eval_columns` adds to or replaces columns of every row), selection.csv (rows given),
+    summary.json (final_success_once = curve[-1], and `summary`'s keys)."""
     spec = RunSpec(method, task, seed, budget, tuple(sorted((overrides or {}).items())))
     folder = RunStore(results).folder(spec)
     folder.path.mkdir(parents=True, exist_ok=True)
@@ -52,13 +55,14 @@ def write_run(
                 "length": 50.0,
                 "wall_s": 1.0,
             }
+            | dict(eval_columns or {})
         )
     if selection:
         log = CsvLog(folder.csv("selection"))
         for row in selection:
             log.append(row)
     if state == "done":
-        write_json_atomic(folder.summary_file, {"headline": "final_success_once", "final_success_once": float(curve[-1]), "evaluations": len(points)})
+        write_json_atomic(folder.summary_file, {"headline": "final_success_once", "final_success_once": float(curve[-1]), "evaluations": len(points)} | dict(summary or {}))
         folder.write_status(state="done")
     else:
         folder.write_status(state=state)

@@ -12,6 +12,8 @@ Modules, one idea each:
     paper_tables.py      Tables I, II, III and the ManiSkill2 numbers
     rliable_sections.py  IQM / mean aggregates, performance profiles, probability of improvement,
                          sample-efficiency curves, env steps to X% success
+    power.py             the two-level model of a run's success (seeds, then episodes), its bootstrap, Welch power and the MDE
+    detectable.py        beside the headline: the MDE of each comparison, and return and max stage beside success
     online_gain.py       a run's online gain: final success_once minus its evaluation at 0 env steps
     online_phase.py      the DT family's online phase: exploration gap, online batch share, rollout vs eval return
     sensitivity.py       success vs k/N, eta, H, K from sweep runs; Optuna importances

@@ -21,6 +21,7 @@ from harness.errors import UserError
 from harness.records.atomic_files import write_bytes_atomic
 from harness.report import figures
 from harness.report.choice_usage import choice_usage_section
+from harness.report.detectable import detectable_sections
 from harness.report.headline import headline_section
 from harness.report.index_page import index_markdown
 from harness.report.layout import (
@@ -216,6 +217,7 @@ def build_report(opts: ReportOptions) -> Report:
     stats = TaskStats(scores, opts.reps)
 
     headline_section(report, main, main_evals, opts)
+    detectable_sections(report, main, opts)
     paper_tables(report, main, scores, stats, opts, paper)
     rliable_and_curves(report, main, main_evals, scores, stats, opts)
     online_phase_section(report, main, main_evals, of_main_rows(records.online, main), opts)

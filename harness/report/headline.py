@@ -64,43 +64,47 @@ def _gain_cell(est: Estimate | None) -> TextCell | None:
     return TextCell(text, text)
 
 
+def comparisons(main: pd.DataFrame) -> list[tuple[str, str]]:
+    """The headline's (task, contender) pairs, in its row order: every task with runs of DT, and
+    every e2dt row (`--variants`: each e2dt variant too) with runs on it."""
+    contenders = [m for m in method_order(set(main["method"])) if base_method(m) == "e2dt"]
+    found = set(zip(main["task"], main["method"], strict=True))
+    return [(task, method) for task in task_order(set(main["task"])) if (task, BASELINE) in found for method in contenders if (task, method) in found]
+
+
 def headline_section(report: Report, main: pd.DataFrame, evals: pd.DataFrame, opts: ReportOptions) -> None:
     """`evals`: the evaluations of the main-table runs (for the online gain's step-0 evaluation)."""
-    contenders = [m for m in method_order(set(main["method"])) if base_method(m) == "e2dt"]
     gains = online_gains(main, evals)
     rows, cells = [], {}
-    for task in task_order(set(main["task"])):
+    dt_gains: dict[str, Estimate | None] = {}  # DT's online gain per task, computed once
+    for task, method in comparisons(main):
         task_runs = main[main["task"] == task]
         dt = task_runs.loc[task_runs["method"] == BASELINE, "final_success"].to_numpy(dtype=float)
-        if dt.size == 0:
-            continue
-        dt_gain = gain_estimate(gains.loc[task_runs.loc[task_runs["method"] == BASELINE, "run_id"]], opts.reps)
-        dt_gain_recorded = False
-        for method in contenders:
-            ours = task_runs.loc[task_runs["method"] == method, "final_success"].to_numpy(dtype=float)
-            if ours.size == 0:
-                continue
-            key = f"{task}/{method}"
-            p = probability_of_improvement(ours.reshape(-1, 1), dt.reshape(-1, 1), opts.reps)
-            diff = iqm_difference(ours.reshape(-1, 1), dt.reshape(-1, 1), opts.reps)
-            report.result("headline", task, method, "probability_of_improvement", p, versus=BASELINE)
-            report.result("headline", task, method, "iqm_difference", diff, versus=BASELINE)
-            gain = gain_estimate(gains.loc[task_runs.loc[task_runs["method"] == method, "run_id"]], opts.reps)
-            report.result("headline", task, method, "online_gain_points", gain, n=0 if gain is None else None, versus=BASELINE)
-            if not dt_gain_recorded:
-                report.result("headline", task, BASELINE, "online_gain_points", dt_gain, n=0 if dt_gain is None else None)
-                dt_gain_recorded = True
-            said = verdict(p)
-            label = f"{task_label(task)} — {method_label(method)}"
-            label_tex = f"{task_label(task)} --- {method_label_tex(method)}"
-            rows.append(Row(key, label, label_tex))
-            cells[(key, "seeds")] = TextCell(f"{ours.size} / {dt.size}", f"{ours.size} / {dt.size}")
-            cells[(key, "means")] = TextCell(f"{100 * ours.mean():.1f} / {100 * dt.mean():.1f}", f"{100 * ours.mean():.1f} / {100 * dt.mean():.1f}")
-            cells[(key, "iqm_diff")] = TextCell(_interval(diff.scaled(100.0), 1, signed=True), _interval(diff.scaled(100.0), 1, signed=True))
-            cells[(key, "p_improvement")] = TextCell(_interval(p, 2), _interval(p, 2))
-            cells[(key, "verdict")] = TextCell(f"**{said}**", said.replace("²", "$^{2}$"))
-            cells[(key, "gain_ours")] = _gain_cell(gain)
-            cells[(key, "gain_dt")] = _gain_cell(dt_gain)
+        first = task not in dt_gains  # the task's first comparison: results.csv gets DT's gain after its rows
+        if first:
+            dt_gains[task] = gain_estimate(gains.loc[task_runs.loc[task_runs["method"] == BASELINE, "run_id"]], opts.reps)
+        dt_gain = dt_gains[task]
+        ours = task_runs.loc[task_runs["method"] == method, "final_success"].to_numpy(dtype=float)
+        key = f"{task}/{method}"
+        p = probability_of_improvement(ours.reshape(-1, 1), dt.reshape(-1, 1), opts.reps)
+        diff = iqm_difference(ours.reshape(-1, 1), dt.reshape(-1, 1), opts.reps)
+        report.result("headline", task, method, "probability_of_improvement", p, versus=BASELINE)
+        report.result("headline", task, method, "iqm_difference", diff, versus=BASELINE)
+        gain = gain_estimate(gains.loc[task_runs.loc[task_runs["method"] == method, "run_id"]], opts.reps)
+        report.result("headline", task, method, "online_gain_points", gain, n=0 if gain is None else None, versus=BASELINE)
+        if first:
+            report.result("headline", task, BASELINE, "online_gain_points", dt_gain, n=0 if dt_gain is None else None)
+        said = verdict(p)
+        label = f"{task_label(task)} — {method_label(method)}"
+        label_tex = f"{task_label(task)} --- {method_label_tex(method)}"
+        rows.append(Row(key, label, label_tex))
+        cells[(key, "seeds")] = TextCell(f"{ours.size} / {dt.size}", f"{ours.size} / {dt.size}")
+        cells[(key, "means")] = TextCell(f"{100 * ours.mean():.1f} / {100 * dt.mean():.1f}", f"{100 * ours.mean():.1f} / {100 * dt.mean():.1f}")
+        cells[(key, "iqm_diff")] = TextCell(_interval(diff.scaled(100.0), 1, signed=True), _interval(diff.scaled(100.0), 1, signed=True))
+        cells[(key, "p_improvement")] = TextCell(_interval(p, 2), _interval(p, 2))
+        cells[(key, "verdict")] = TextCell(f"**{said}**", said.replace("²", "$^{2}$"))
+        cells[(key, "gain_ours")] = _gain_cell(gain)
+        cells[(key, "gain_dt")] = _gain_cell(dt_gain)
     if not rows:
         report.notes.append("The headline (does E²DT beat DT?) is not shown: no task has finished runs of both e2dt and dt.")
         return

@@ -9,7 +9,10 @@ Frames:
     runs        one row per run: run_id, budget, task, method, variant, seed, overrides (JSON),
                 git_commit, final_success (fraction in [0, 1]), redundancy, diversity,
                 selection_rows, variants (JSON {name: success_once} of the method's other
-                deployable policies, summary.json `variants`, e.g. SkillTree's distilled tree)
+                deployable policies, summary.json `variants`, e.g. SkillTree's distilled tree),
+                final_episodes, final_return, final_max_stage (eval.csv's last row: the final
+                evaluation's episodes, mean return and mean highest stage; NaN where the file
+                has no such column)
     evals       one row per evaluation: run_id, budget, task, method, variant, seed, env_steps,
                 success_once, return (NaN where eval.csv has no return column)
     online      one row per online rollout episode (train.csv rows with phase == "online", in
@@ -41,7 +44,8 @@ import pandas as pd
 from harness.errors import UserError
 from harness.records.store import DONE, RunFolder, RunStore
 
-RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants"]
+FINAL_COLUMNS = ["final_episodes", "final_return", "final_max_stage"]  # eval.csv's last row: episodes, return, max_stage (NaN where it has no such column)
+RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants", *FINAL_COLUMNS]
 EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once", "return"]
 ONLINE_OPTIONAL = ("online_batch_share", "rollout_target", "eval_target", "g_star")  # DT-family columns, absent from older records
 ONLINE_VALUES = ["env_steps", "episode_return", "episode_success", *ONLINE_OPTIONAL]
@@ -149,6 +153,9 @@ def _load_one(folder: RunFolder, selection: pd.DataFrame) -> tuple[dict[str, Any
     evals = pd.read_csv(eval_path)
     if not {"env_steps", "success_once"} <= set(evals.columns):
         raise ValueError("eval.csv lacks env_steps or success_once")
+    last = evals.iloc[-1] if len(evals) else pd.Series(dtype=float)
+    for column, source in zip(FINAL_COLUMNS, ("episodes", "return", "max_stage"), strict=True):
+        run[column] = float(pd.to_numeric(pd.Series([last.get(source, np.nan)]), errors="coerce").iloc[0])
     if "return" not in evals.columns:
         evals["return"] = np.nan
     evals = evals[["env_steps", "success_once", "return"]].astype({"env_steps": np.int64, "success_once": float, "return": float})
