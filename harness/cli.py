@@ -1,4 +1,4 @@
-"""`harness`: list, data, run, bench (and the commands later modules add: sweep, report, status)."""
+"""`harness`: list, data, run, bench (and the commands later modules add: sweep, report, status, plan)."""
 
 from __future__ import annotations
 
@@ -289,6 +289,7 @@ def bench_command(
         raise UserError(f"bench {name}: {exc}") from None
 
 
+from harness.plan.cli import plan_command  # noqa: E402
 from harness.records.cli import status_command  # noqa: E402
 from harness.report.cli import report_command  # noqa: E402
 from harness.sweep.cli import sweep_command  # noqa: E402  (light: optuna loads only when a sweep runs)
@@ -296,6 +297,7 @@ from harness.sweep.cli import sweep_command  # noqa: E402  (light: optuna loads 
 app.command("sweep")(sweep_command)
 app.command("report")(report_command)
 app.command("status")(status_command)
+app.command("plan")(plan_command)
 
 
 def main(argv: list[str] | None = None) -> None:

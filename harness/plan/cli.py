@@ -1,0 +1,121 @@
+"""`harness plan`: the seeds and final-evaluation episodes a comparison needs, and their wall time.
+
+Registered in harness/cli.py with `app.command("plan")(plan_command)`. The maths: harness/report/power.py
+(the two-level model, Welch power); the grid: design.py; the inputs: records.py, arms.py,
+run_cost.py.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from harness.errors import UserError, UserErrors
+
+TABLE_ROWS = 8  # designs printed: the cheapest's neighbours among the seed counts
+
+
+def _names(text: str, option: str) -> list[str]:
+    names = list(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    if not names:
+        raise UserError(f"{option} {text!r}: give at least one name")
+    return names
+
+
+def check_arguments(methods: list[str], tasks: list[str], budget: str, effect: float, workers: int) -> None:
+    """Every bad name or value at once, one line (UserError)."""
+    from harness.protocol.budget import get_budget
+    from harness.registry import get_method, get_task
+
+    errors = UserErrors()
+    for method in methods:
+        errors.check(get_method, method)
+    for task in tasks:
+        errors.check(get_task, task)
+    errors.check(get_budget, budget)
+    if len(methods) < 2:
+        errors.messages.append(f"--method {','.join(methods)}: give at least two methods (the first is the baseline the others are compared with)")
+    if not (0 < effect < 1) or math.isnan(effect):
+        errors.messages.append(f"--effect {effect}: give the difference in success rate to detect as a fraction in (0, 1), e.g. 0.15 for 15 points")
+    if workers < 1:
+        errors.messages.append(f"--workers {workers}: must be >= 1")
+    errors.raise_any()
+
+
+def plan_command(
+    method: Annotated[str, typer.Option(help="methods, comma-separated; the first is the baseline the others are compared with")],
+    task: Annotated[str, typer.Option(help="tasks, comma-separated: one design serves them all")],
+    budget: Annotated[str, typer.Option(help="budget profile of the planned runs (and of the records read): smoke, quick, medium, medium_long, paper")],
+    effect: Annotated[float, typer.Option(help="difference in mean final success to detect, a fraction in (0, 1): 0.15 = 15 points")],
+    workers: Annotated[int, typer.Option(help="runs at a time (harness run --workers)")] = 2,
+    records: Annotated[list[Path] | None, typer.Option(help="results folders to read, in order (repeatable; default: results, then reports/*/records, reference first)")] = None,
+) -> None:
+    """Seeds x final-evaluation episodes for 80% power to detect --effect, and the wall time with --workers."""
+    from harness.plan.arms import arm
+    from harness.plan.design import Comparison, cheapest, designs
+    from harness.plan.records import arm_records, default_sources
+    from harness.plan.run_cost import makespan, run_profile
+    from harness.protocol.budget import get_budget
+
+    methods, tasks = _names(method, "--method"), _names(task, "--task")
+    check_arguments(methods, tasks, budget, effect, workers)
+    profile = get_budget(budget)
+    sources = list(records) if records else default_sources()
+    found = arm_records(sources, budget, methods, tasks)
+    arms = {key: arm(*key, found[key], budget) for key in found}
+    profiles = {key: run_profile(found[key].profile_runs) for key in found}
+    baseline = methods[0]
+    comparisons = [Comparison(t, m, baseline, arms[(m, t)].model, arms[(baseline, t)].model) for t in tasks for m in methods[1:]]
+
+    def grid_wall_s(seeds: int, episodes: int) -> float:
+        if any(p is None for p in profiles.values()):
+            return math.nan
+        return makespan([p.wall_s(profile, episodes) for p in profiles.values() if p is not None for _ in range(seeds)], workers)
+
+    table = designs(comparisons, effect, profile.eval_episodes, grid_wall_s)
+    best = cheapest(table)
+    for line in plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, best, profile.eval_episodes):
+        typer.echo(line)
+
+
+def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, best, eval_episodes) -> list[str]:
+    """What `harness plan` prints."""
+    from harness.plan.design import MAX_EPISODES, MAX_SEEDS
+    from harness.plan.run_cost import format_duration
+
+    lines = [
+        f"plan: {', '.join(methods[1:])} vs {methods[0]} on {', '.join(tasks)}, budget {budget}: {100 * effect:.1f} points of mean final success at 80% power",
+        "test: Welch's two-sided t at alpha 0.05 on the seeds' final success rates, unpaired (separate trainings; a paired analysis could only gain)",
+        "variance, two levels (the spread of seeds' true rates, and binomial noise over the final evaluation's episodes):",
+    ]
+    lines += [f"  {a.method} on {a.task}: {a.said}" for a in arms.values()]
+    lines.append("run profile (mean over the records' runs, at the concurrency they ran with):")
+    for (method, task), p in profiles.items():
+        lines.append(
+            f"  {method} on {task}: "
+            + (
+                "no run profile in the records (eval.csv eval_wall_s, wall_s): wall time unknown"
+                if p is None
+                else f"offline {format_duration(p.offline_s)}, online {format_duration(p.online_s)}, evaluation {p.eval_s_per_episode:.1f} s an episode ({p.runs} runs)"
+            )
+        )
+    if best is None:
+        lines.append(f"no design up to {MAX_SEEDS} seeds x {MAX_EPISODES} final episodes reaches 80% power for {100 * effect:.1f} points: the between-seed spread alone is too large")
+        return lines
+    shown = sorted(table, key=lambda d: abs(d.seeds - best.seeds))[:TABLE_ROWS]
+    lines.append(f"designs reaching 80% (for each seed count the fewest final-evaluation episodes; wall time with {workers} worker(s)):")
+    lines.append(f"  {'seeds':>5}  {'final episodes':>14}  {'power':>5}  {'runs':>5}  wall time")
+    runs = len(methods) * len(tasks)
+    for d in sorted(shown, key=lambda d: d.seeds):
+        wall = "unknown" if math.isnan(d.wall_s) else format_duration(d.wall_s)
+        lines.append(f"  {d.seeds:>5}  {d.episodes:>14}  {100 * d.power:>4.0f}%  {runs * d.seeds:>5}  {wall}" + ("  <- cheapest" if d == best else ""))
+    how = "the fewest seeds, then episodes (no run profile to time them)" if math.isnan(best.wall_s) else f"about {format_duration(best.wall_s)} with {workers} worker(s)"
+    lines.append(f"cheapest: {best.seeds} seeds x {best.episodes} final-evaluation episodes a run ({runs * best.seeds} runs), {how}")
+    setting = f"final_eval_episodes: {best.episodes}" if best.episodes != eval_episodes else f"final_eval_episodes: null (its eval_episodes, {eval_episodes})"
+    lines.append(
+        f"to run it: {setting} in budgets.yaml's {budget} (a protocol change when it differs from the records'), then harness run --method {','.join(methods)} --task {','.join(tasks)} --budget {budget} --seeds 0-{best.seeds - 1} --workers {workers}"
+    )
+    return lines

@@ -1,0 +1,102 @@
+"""What `harness plan` reads of the finished runs: per run its final success, final-evaluation
+episodes and where its wall time went.
+
+Sources are results folders tried in order (`harness plan --records`; by default `results`, then
+the committed reports' records, reports/reference/records first). Per method and task of the
+budget, the runs of the default variant (no `--set`) come from the FIRST source that has at
+least two of them, so the variance of one code version is never mixed with another's (records
+of different reports can share run ids); the run profile from the first source with any run
+that has one.
+
+A run's profile (eval.csv and summary.json): evaluation seconds per episode (the sum of
+`eval_wall_s` over the sum of `episodes`), offline seconds (the first evaluation's `wall_s`
+minus its `eval_wall_s`: log loading and pretraining) and online seconds (the run's `wall_s`
+minus both); records without those columns have no profile.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from harness.records.store import RunStore
+
+
+@dataclass(frozen=True)
+class PlanRun:
+    method: str
+    task: str
+    seed: int
+    source: Path
+    final_success: float
+    final_episodes: float  # NaN: eval.csv has no episodes column
+    offline_s: float  # NaN: no profile
+    online_s: float
+    eval_s_per_episode: float
+
+    @property
+    def has_profile(self) -> bool:
+        return not any(math.isnan(v) for v in (self.offline_s, self.online_s, self.eval_s_per_episode))
+
+
+def default_sources(reports: Path = Path("reports")) -> list[Path]:
+    """`results`, then every committed report's records under `reports` (reference first)."""
+    found = sorted(p for p in reports.glob("**/records") if p.is_dir())
+    return [Path("results")] + sorted(found, key=lambda p: (p != reports / "reference" / "records", str(p)))
+
+
+def _run(path: Path, source: Path, method: str, task: str, seed: int) -> PlanRun | None:
+    try:
+        summary = json.loads((path / "summary.json").read_text())
+        evals = pd.read_csv(path / "eval.csv")
+    except (OSError, ValueError, pd.errors.ParserError):
+        return None  # a damaged record: `harness report` names it; the plan reads what it can
+    if evals.empty or "success_once" not in evals.columns:
+        return None
+    last = evals.iloc[-1]
+    episodes = float(last["episodes"]) if "episodes" in evals.columns else math.nan
+    offline = online = per_episode = math.nan
+    if {"episodes", "eval_wall_s", "wall_s"} <= set(evals.columns) and "wall_s" in summary:
+        eval_s = float(evals["eval_wall_s"].sum())
+        offline = float(evals["wall_s"].iloc[0] - evals["eval_wall_s"].iloc[0])
+        online = float(summary["wall_s"]) - offline - eval_s
+        per_episode = eval_s / float(evals["episodes"].sum())
+    return PlanRun(method, task, seed, source, float(summary.get("final_success_once", last["success_once"])), episodes, offline, online, per_episode)
+
+
+def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str]) -> list[PlanRun]:
+    """The finished default-variant runs of `budget` under `source` for these methods and tasks."""
+    runs = []
+    for folder in RunStore(source).finished():
+        spec = folder.read_json(folder.spec_file) or {}
+        if spec.get("budget") != budget or spec.get("method") not in methods or spec.get("task") not in tasks or spec.get("overrides"):
+            continue
+        run = _run(folder.path, source, str(spec["method"]), str(spec["task"]), int(spec["seed"]))
+        if run is not None:
+            runs.append(run)
+    return runs
+
+
+@dataclass(frozen=True)
+class ArmRecords:
+    """The runs of one method on one task the plan uses: for the variance, and for the run profile."""
+
+    variance_runs: list[PlanRun]
+    profile_runs: list[PlanRun]
+
+
+def arm_records(sources: list[Path], budget: str, methods: list[str], tasks: list[str]) -> dict[tuple[str, str], ArmRecords]:
+    """(method, task) -> its runs, each part from the first source that has them."""
+    per_source = [read_runs(s, budget, methods, tasks) for s in sources if s.is_dir()]
+    arms = {}
+    for method in methods:
+        for task in tasks:
+            groups = [[r for r in runs if r.method == method and r.task == task] for runs in per_source]
+            variance = next((g for g in groups if len(g) >= 2), [])
+            profile = next((p for g in groups if (p := [r for r in g if r.has_profile])), [])
+            arms[(method, task)] = ArmRecords(sorted(variance, key=lambda r: r.seed), sorted(profile, key=lambda r: r.seed))
+    return arms

@@ -1,0 +1,148 @@
+"""`harness plan` (harness/plan/) on synthetic records with known variances: the design it picks
+reaches 80 % ± 5 % power in simulation; its wall times follow the records' run profiles; bad
+input is one line, exit 2."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from harness.cli import main
+from harness.plan.arms import PRIOR, arm
+from harness.plan.design import Comparison, cheapest, designs
+from harness.plan.records import arm_records
+from harness.plan.run_cost import RunProfile, makespan, run_profile
+from harness.protocol.budget import get_budget
+from harness.protocol.spec import RunSpec
+
+MEDIUM = get_budget("medium")  # evaluations at 0, 3000, 6000 with 20 episodes
+EPISODES = 20
+# the known two-level models: (mean success, between-seed variance of the true rates)
+TRUTH = {"dt": (0.25, 0.0036), "e2dt": (0.40, 0.0064)}
+PROFILE = {"dt": (100.0, 200.0, 1.0), "e2dt": (150.0, 250.0, 1.0)}  # offline s, online s, evaluation s an episode
+
+
+def _beta(mean: float, variance: float) -> tuple[float, float]:
+    common = mean * (1 - mean) / variance - 1
+    return mean * common, (1 - mean) * common
+
+
+def _expected_counts(mean: float, between: float, seeds: int) -> list[int]:
+    """Success counts (of EPISODES) of `seeds` runs in the beta-binomial's expected proportions
+    (largest remainders): records whose moments are the model's, without sampling noise."""
+    pmf = stats.betabinom.pmf(np.arange(EPISODES + 1), EPISODES, *_beta(mean, between))
+    quota = pmf * seeds
+    counts = np.floor(quota).astype(int)
+    counts[np.argsort(counts - quota)[: seeds - counts.sum()]] += 1
+    return [k for k, c in enumerate(counts) for _ in range(c)]
+
+
+def _write_run(root, method: str, seed: int, successes: int) -> None:
+    """A finished run's spec.json, status.json, summary.json and eval.csv, as the harness writes
+    them, with the run profile PROFILE[method]: each evaluation takes EPISODES x its seconds an
+    episode, the online phase its seconds split over the two online intervals."""
+    spec = RunSpec(method, "nut_assembly", seed, "medium")
+    folder = root / spec.run_id
+    folder.mkdir(parents=True)
+    offline, online, per_episode = PROFILE[method]
+    rate, eval_s = successes / EPISODES, per_episode * EPISODES
+    rows = ["env_steps,success_once,return,max_stage,episodes,eval_wall_s,wall_s"]
+    rows += [f"{steps},{rate},{10 * rate},{rate},{EPISODES},{eval_s},{offline + (i + 1) * eval_s + i * online / 2}" for i, steps in enumerate(MEDIUM.eval_points())]
+    (folder / "eval.csv").write_text("\n".join(rows) + "\n")
+    (folder / "spec.json").write_text(json.dumps(spec.to_dict()))
+    (folder / "status.json").write_text(json.dumps({"state": "done"}))
+    (folder / "summary.json").write_text(json.dumps({"final_success_once": rate, "wall_s": offline + online + 3 * eval_s}))
+
+
+@pytest.fixture(scope="module")
+def records(tmp_path_factory):
+    root = tmp_path_factory.mktemp("records")
+    for method, (mean, between) in TRUTH.items():
+        for seed, successes in enumerate(_expected_counts(mean, between, 200)):
+            _write_run(root, method, seed, successes)
+    return root
+
+
+def _simulated_power(seeds: int, episodes: int, effect_means: tuple[float, float], sims: int = 4000) -> float:
+    """Welch's two-sided test at 0.05 on `sims` simulated experiments of the TRUE models."""
+    rng = np.random.default_rng(7)
+    rates = []
+    for (_, between), mean in zip((TRUTH["e2dt"], TRUTH["dt"]), effect_means, strict=True):
+        true = rng.beta(*_beta(mean, between), size=(sims, seeds))
+        rates.append(rng.binomial(episodes, true) / episodes)
+    return float((stats.ttest_ind(rates[0], rates[1], axis=1, equal_var=False).pvalue < 0.05).mean())
+
+
+def test_the_records_give_back_the_known_variances_and_run_profile(records):
+    found = arm_records([records], "medium", ["dt", "e2dt"], ["nut_assembly"])
+    for method, (mean, between) in TRUTH.items():
+        model = arm(method, "nut_assembly", found[(method, "nut_assembly")], "medium").model
+        assert model.seeds == 200 and model.mean == pytest.approx(mean, abs=0.005)
+        assert model.between == pytest.approx(between, rel=0.15)
+        profile = run_profile(found[(method, "nut_assembly")].profile_runs)
+        assert (profile.offline_s, profile.online_s, profile.eval_s_per_episode) == pytest.approx(PROFILE[method])
+        assert profile.wall_s(MEDIUM, 100) == pytest.approx(sum(PROFILE[method][:2]) + (2 * 20 + 100) * PROFILE[method][2])
+
+
+def test_the_cheapest_design_reaches_80_percent_power_in_simulation(records):
+    found = arm_records([records], "medium", ["dt", "e2dt"], ["nut_assembly"])
+    models = {m: arm(m, "nut_assembly", found[(m, "nut_assembly")], "medium").model for m in TRUTH}
+    comparison = Comparison("nut_assembly", "e2dt", "dt", models["e2dt"], models["dt"])
+    profiles = {m: run_profile(found[(m, "nut_assembly")].profile_runs) for m in TRUTH}
+    effect = TRUTH["e2dt"][0] - TRUTH["dt"][0]
+    table = designs([comparison], effect, MEDIUM.eval_episodes, lambda n, m: makespan([p.wall_s(MEDIUM, m) for p in profiles.values() for _ in range(n)], 2))
+    best = cheapest(table)
+    assert 3 <= best.seeds <= 20 and best.episodes > EPISODES  # an interior design: more episodes pay here
+    assert all(best.wall_s <= d.wall_s for d in table)
+    simulated = _simulated_power(best.seeds, best.episodes, (TRUTH["e2dt"][0], TRUTH["dt"][0]))
+    assert simulated == pytest.approx(0.8, abs=0.05)
+    assert simulated == pytest.approx(best.power, abs=0.03)  # the plan's own power of its design
+
+
+def test_makespan_puts_the_longest_runs_first():
+    assert makespan([2, 3, 4, 3], 2) == 6  # 4 + 2 | 3 + 3
+    assert makespan([3, 3, 2, 2, 2], 2) == 7  # longest first is not always the best split (3 + 3 | 2 + 2 + 2 = 6): a bound within 4/3
+    assert makespan([5, 1, 1], 3) == 5 and makespan([1.0] * 4, 1) == 4
+    assert RunProfile(10, 20, 2.0, 1).wall_s(MEDIUM, 20) == 10 + 20 + 2.0 * 60
+
+
+def test_without_records_the_plan_states_its_prior_and_leaves_the_wall_time_unknown(tmp_path):
+    found = arm_records([tmp_path], "medium", ["dt", "e2dt"], ["nut_assembly"])
+    said = arm("dt", "nut_assembly", found[("dt", "nut_assembly")], "medium")
+    assert said.model == PRIOR and said.said.startswith("prior (no finished runs at medium): mean 50%, between-seed sd 10 points")
+    table = designs([Comparison("nut_assembly", "e2dt", "dt", PRIOR, PRIOR)], 0.15, 20, lambda n, m: math.nan)
+    best = cheapest(table)
+    assert best == min(table, key=lambda d: (d.seeds, d.episodes)) and math.isnan(best.wall_s)
+
+
+def test_the_command_prints_the_design_and_its_wall_time(records, capsys):
+    main(["plan", "--method", "dt,e2dt", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--workers", "2", "--records", str(records)])
+    out = capsys.readouterr().out
+    assert "e2dt on nut_assembly: mean 40.0%, between-seed sd" in out and "200 seeds x 20 final episodes" in out
+    assert "dt on nut_assembly: offline 100 s, online 200 s, evaluation 1.0 s an episode (200 runs)" in out
+    line = next(line for line in out.splitlines() if line.startswith("cheapest: "))
+    assert " final-evaluation episodes a run (" in line and "with 2 worker(s)" in line
+    assert "<- cheapest" in out and "final_eval_episodes: " in out
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--method", "dt,nope"], "unknown method 'nope' (valid: "),
+        (["--task", "nut_assembli"], "unknown task 'nut_assembli' (valid: "),
+        (["--budget", "huge"], "unknown budget 'huge' (valid: medium, medium_long, paper, quick, smoke)"),
+        (["--effect", "1.5"], "--effect 1.5: give the difference in success rate to detect as a fraction in (0, 1)"),
+        (["--method", "dt"], "--method dt: give at least two methods"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, message, capsys, tmp_path):
+    given = dict(zip(args[::2], args[1::2], strict=True))
+    options = {"--method": "dt,e2dt", "--task": "nut_assembly", "--budget": "medium", "--effect": "0.15"} | given
+    with pytest.raises(SystemExit) as exited:
+        main(["plan", *[x for pair in options.items() for x in pair], "--records", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert exited.value.code == 2 and err.startswith("error: ") and message in err and "\n" not in err
