@@ -122,10 +122,10 @@ def test_without_records_the_plan_states_its_prior_and_leaves_the_wall_time_unkn
 def test_the_command_prints_the_design_and_its_wall_time(records, capsys):
     main(["plan", "--method", "dt,e2dt", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--workers", "2", "--records", str(records)])
     out = capsys.readouterr().out
-    assert "e2dt on nut_assembly: mean 40.0%, between-seed sd" in out and "200 seeds x 20 final episodes" in out
+    assert "  e2dt on nut_assembly: mean 39.9%, between-seed sd 7.8 points, 200 seeds x 20 final episodes, from " in out  # truth: 40%, 8 points
     assert "dt on nut_assembly: offline 100 s, online 200 s, evaluation 1.0 s an episode (200 runs)" in out
     line = next(line for line in out.splitlines() if line.startswith("cheapest: "))
-    assert " final-evaluation episodes a run (" in line and "with 2 worker(s)" in line
+    assert line == "cheapest: 6 seeds x 120 final-evaluation episodes a run (12 runs), about 51 min with 2 worker(s)"
     assert "<- cheapest" in out and "final_eval_episodes: " in out
 
 
