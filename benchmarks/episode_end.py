@@ -90,7 +90,8 @@ def episode_end_rows(dataset: OfflineDataset, horizon: int, max_step_reward: flo
 def episode_end_table(task: str = "nut_assembly", budget: str = "medium", success_rate: float | None = None) -> tuple[Table, list[dict[str, Any]]]:
     from harness.runner import load_run_dataset
 
-    task_obj, budget_obj = get_task(task), get_budget(budget)
+    task_obj = get_task(task)
+    budget_obj = get_budget(budget, task_obj)
     if success_rate is not None and not 0.0 <= float(success_rate) <= 1.0:
         raise UserError(f"--set success_rate={success_rate!r} is invalid (valid: a number in [0, 1])")
     task_obj.check_available()

@@ -56,7 +56,7 @@ def eval_table(task: str = "nut_assembly", episodes: int = 10, eval_workers: Any
     torch.set_num_threads(int(os.environ.get("HARNESS_TORCH_THREADS", "1")))
     task_obj = get_task(task)
     task_obj.check_available()
-    horizon = int(horizon or get_budget(budget).horizon_for(task_obj.name, task_obj.default_horizon))
+    horizon = int(horizon or get_budget(budget, task_obj).horizon_for(task_obj.name, task_obj.default_horizon))
     seeds = [get_budget(budget).eval_seed_base + i for i in range(int(episodes))]
     workers_list = [int(w) for w in str(eval_workers).split(",")]
 

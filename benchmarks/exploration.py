@@ -58,7 +58,8 @@ def pretrained(task_name: str, budget_name: str, seed: int, cache: Path, data_di
     from methods.dt.training import DTTraining, evaluate
 
     spec = RunSpec("dt", task_name, seed, budget_name)
-    task, budget = get_task(task_name), get_budget(budget_name)
+    task = get_task(task_name)
+    budget = get_budget(budget_name, task)
     task.check_available()
     config = resolve_config("dt", task_name, budget_name, ())
     horizon = budget.horizon_for(task.name, task.default_horizon)

@@ -49,7 +49,8 @@ def _micro(task_name: str, budget_name: str, seed: int, repeats: int, data_dir: 
     from methods.dt.training import initial_buffer
     from methods.obs_normalizer import ObsNormalizer
 
-    task, budget = get_task(task_name), get_budget(budget_name)
+    task = get_task(task_name)
+    budget = get_budget(budget_name, task)
     task.check_available()
     cfg = resolve_config("e2dt", task_name, budget_name, overrides)
     E2DTSampler.check_config(cfg)

@@ -32,7 +32,8 @@ def cycle(task_name: str, budget_name: str, seed: int, data_dir: Path, device: s
     from methods.synther.method_synther import SynthER
     from methods.synther.normalizer import transitions_from_trajectories
 
-    task, budget = get_task(task_name), get_budget(budget_name)
+    task = get_task(task_name)
+    budget = get_budget(budget_name, task)
     task.check_available()
     cfg = resolve_config("synther", task_name, budget_name, overrides)
     SynthER.check_config(cfg)

@@ -54,8 +54,11 @@ def list_command() -> None:
     console.print(name_table("methods", "name", ("what it is", "hyperparameters"), rows, console.width))
     rows = []
     with_modes: dict[str, list[str]] = {}
+    calibrated: list[str] = []
     for name in task_names():
         task = get_task(name)
+        for profile, fields in sorted(task.budget_overrides.items()):
+            calibrated.append(f"{name} at {profile}: " + ", ".join(f"{k}={v}" for k, v in fields.items()))
         rows.append([name, task.suite, task.paper_name, str(task.default_horizon), ", ".join(task.stage_names)])
         modes = task.obs_modes()
         if modes.get("state") == name:  # list the other modes once, under the state task's name
@@ -72,6 +75,8 @@ def list_command() -> None:
     powered = [f"{name} {b.final_eval_episodes}" for name, b in budgets.items() if b.final_eval_episodes is not None]
     said = f"{', '.join(powered)}; eval_episodes in the others" if powered else "eval_episodes in every profile"
     console.print(f"final evaluation episodes (final_eval_episodes): {said}", soft_wrap=True, highlight=False)
+    said = "; ".join(calibrated) if calibrated else "none (each task runs every profile as it is)"
+    console.print(f"task calibrations: {said}", soft_wrap=True, highlight=False, markup=False)
 
 
 @app.command("data")
@@ -96,7 +101,7 @@ def data_command(
     task_obj.check_available()
     if episodes is not None and episodes < 1:
         raise UserError(f"--episodes {episodes}: must be >= 1")
-    spec = LogsSpec.from_budget(task_obj, get_budget(budget), episodes, seed)
+    spec = LogsSpec.from_budget(task_obj, get_budget(budget, task_obj), episodes, seed)
     dataset = load_or_make_logs(task_obj, spec, data_dir or default_data_dir(), force=force)
     table = Table(title=f"offline logs: {dataset.path}")
     stage_names = task_obj.stage_names or tuple(str(i) for i in range(len(dataset.make_up()[0]["max_stage_hist"])))

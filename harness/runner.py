@@ -38,6 +38,7 @@ from harness.records.atomic_files import write_json_atomic
 from harness.records.checkpoint_file import check_loadable
 from harness.records.device_segments import check_resume, new_segment, recorded_segments
 from harness.records.git_info import harness_commit
+from harness.records.recorded_budget import check_recorded_budget
 from harness.records.simulator_log import route_mujoco_log
 from harness.records.store import DONE, PARTIAL, RUNNING, RunFolder, RunStore
 from harness.registry import get_method, get_task
@@ -99,6 +100,7 @@ def load_run_dataset(task: Task, budget: Budget, data_dir: Path | None, dataset_
     budget's episode end (with `end_on_success`, each trajectory cut after its first success,
     with the success credit: harness/protocol/episode_end.py). The files on disk are recorded to the
     horizon and shared by runs with and without `end_on_success`; only what the run loads is cut."""
+    budget = budget.for_task(task)  # the task's calibration of the profile (a no-op when applied already)
     check_episode_end(budget, task)
     horizon = budget.horizon_for(task.name, task.default_horizon)
     if dataset_path is None:
@@ -119,7 +121,7 @@ def preflight(specs: list[RunSpec], data_dir: Path | None = None, dataset_path: 
     for task_name, budget_name in sorted({(s.task, s.budget) for s in specs}):
         task = get_task(task_name)
         task.check_available()
-        load_run_dataset(task, get_budget(budget_name), data_dir, dataset_path)
+        load_run_dataset(task, get_budget(budget_name, task), data_dir, dataset_path)
 
 
 def run_one(
@@ -179,6 +181,8 @@ def _run_one(
     segment = new_segment(device, deterministic, threads, env_options.get("sim_backend", "cpu"), env_options.get("render_backend", "default"))
     folder = RunStore(results).folder(spec)
     state = folder.state()
+    if state == DONE or (state == PARTIAL and (folder.last_checkpoint.exists() or folder.backup_checkpoint.exists())):
+        check_recorded_budget(folder, spec.run_id, budget)  # made under other protocol fields: refused
     if state == DONE:
         return _skipped(spec, folder)
     if state == RUNNING:
@@ -257,7 +261,7 @@ def _resolve_run(spec: RunSpec, device: str) -> tuple[type, Task, Budget, dict[s
     unknown name, a config the method rejects or an unusable device; reads and writes no run file."""
     method_cls = get_method(spec.method)
     task = get_task(spec.task)
-    budget = get_budget(spec.budget)
+    budget = get_budget(spec.budget, task)  # with the task's calibration of the profile, if any
     config = resolve_config(spec.method, spec.task, spec.budget, spec.overrides)
     method_cls.check_config(config)
     check_task_views(spec.method, spec.task)
@@ -310,14 +314,18 @@ def _open_run_folder(
 def check_resumes(specs: list[RunSpec], results: Path | str, device: str, options: DeviceOptions) -> None:
     """Before launching on this machine: a partial run (with a checkpoint) whose recorded device
     or sim backend differs from what it would resume on, or whose checkpoint names code
-    (harness/records/checkpoint_file.py), raises the one-line UserError here, rather than as a
-    failed job after the launch (`run_one` checks again under the run's lock)."""
+    (harness/records/checkpoint_file.py), and a finished or resumable run recorded under other
+    budget fields (harness/records/recorded_budget.py), raise the one-line UserError here, rather
+    than as a failed job after the launch (`run_one` checks again under the run's lock)."""
     device = resolve_device(device)
     store = RunStore(results)
     for spec in specs:
         folder = store.folder(spec)
         checkpoints = [path for path in (folder.last_checkpoint, folder.backup_checkpoint) if path.exists()]
-        if folder.state() != PARTIAL or not checkpoints:
+        state = folder.state()
+        if state == DONE or (state == PARTIAL and checkpoints):
+            check_recorded_budget(folder, spec.run_id, get_budget(spec.budget, get_task(spec.task)))
+        if state != PARTIAL or not checkpoints:
             continue
         for path in checkpoints:
             check_loadable(path)

@@ -74,6 +74,12 @@ class Task(abc.ABC):
     # and `harness run` refuses more than one job, eval worker or process at once (and the
     # Slurm/Ray launchers) for it (harness/launch/single_instance.py).
     single_instance: bool = False
+    # The task's calibration of budget profiles: profile name -> fields that replace the profile's
+    # for this task's runs (only CALIBRATED_FIELDS of harness/protocol/budget.py: the logs' size
+    # and mix, offline steps, horizon), e.g. {"medium": {"offline_steps": 12000}}. Every method
+    # run on the task gets the same fields; the run's config.json records the budget it ran
+    # (`Budget.for_task`). Empty: every profile as budgets.yaml has it.
+    budget_overrides: dict[str, dict[str, Any]] = {}
 
     @abc.abstractmethod
     def make_env(self, horizon: int, **options: Any) -> gym.Env:

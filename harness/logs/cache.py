@@ -48,6 +48,7 @@ class LogsSpec:
 
     @classmethod
     def from_budget(cls, task: Task, budget: Budget, episodes: int | None = None, seed: int | None = None) -> LogsSpec:
+        budget = budget.for_task(task)  # the task's calibration of the profile (a no-op when applied already)
         return cls(
             task=task.name,
             episodes=int(episodes if episodes is not None else budget.dataset_episodes),

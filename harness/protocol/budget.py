@@ -11,6 +11,9 @@ import yaml
 from harness.errors import UserError, unknown_choice
 
 QUALITY_LEVELS = ("expert", "noisy", "perturbed", "early_stop", "random")
+# The fields a task may calibrate for itself (`Task.budget_overrides`): what the logs and the
+# pretraining are; the online phase and the evaluations stay the profile's on every task.
+CALIBRATED_FIELDS = ("dataset_episodes", "dataset_mix", "offline_steps", "horizon")
 SUCCESS_CREDITS = ("none", "remaining")  # the reward of a step that ends an episode on success (harness/protocol/episode_end.py)
 
 
@@ -65,6 +68,25 @@ class Budget:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    def for_task(self, task: Any) -> Budget:
+        """This profile as `task`'s runs get it: its `budget_overrides` for this profile applied
+        (CALIBRATED_FIELDS only, checked like the profiles; a bad one is a one-line UserError).
+        The same profile when the task has none, so calling it twice changes nothing."""
+        overrides = dict(getattr(task, "budget_overrides", {}).get(self.name) or {})
+        if not overrides:
+            return self
+        where = f"task {getattr(task, 'name', task)!r}'s budget_overrides for {self.name!r}"
+        bad = sorted(set(overrides) - set(CALIBRATED_FIELDS))
+        if bad:
+            raise UserError(f"{where}: field(s) {bad} cannot be calibrated per task (valid: {', '.join(CALIBRATED_FIELDS)})")
+        horizon = overrides.get("horizon")
+        if "horizon" in overrides and (isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 1):
+            raise UserError(f"{where}: horizon {horizon!r} is not an int >= 1")
+        try:
+            return self.with_fields(**overrides)
+        except UserError as exc:
+            raise UserError(f"{where}: {exc}") from None
+
     def with_fields(self, **changes: Any) -> Budget:
         """This profile with some fields changed, checked as budgets.yaml's profiles are
         (UserError): a budget built in code, for tests and benchmarks. It keeps the profile's
@@ -118,8 +140,9 @@ def load_budgets(text: str | None = None) -> dict[str, Budget]:
     return budgets
 
 
-def get_budget(name: str) -> Budget:
+def get_budget(name: str, task: Any = None) -> Budget:
+    """The profile `name`; with a `task` (a Task), as that task's runs get it (`Budget.for_task`)."""
     budgets = load_budgets()
     if name not in budgets:
         raise unknown_choice("budget", name, budgets)
-    return budgets[name]
+    return budgets[name] if task is None else budgets[name].for_task(task)

@@ -27,6 +27,9 @@
 #   method_configs    null (default): the methods' `budgets:` section of the profile's own name
 #                     (methods/configs/*.yaml); a profile name: that profile's section instead
 #
+# A task may calibrate dataset_episodes, dataset_mix, offline_steps and horizon of a profile for
+# its own runs (Task.budget_overrides; README "Task calibration"); no task does yet.
+#
 # smoke: for tests, seconds a run. quick: minutes on a 2-core laptop. medium: ~10 min a run,
 # the committed reference benchmark. paper: the full protocol
 # (numbers the paper does not state are our choices; each is explained in README.md).
