@@ -6,6 +6,7 @@ homing approach, and a config whose every bad value is one line."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -162,7 +163,10 @@ def test_a_safety_stop_aborts_the_launch_and_the_next_run_refuses_until_acknowle
         again = CliRunner().invoke(cli.app, [*run_args, "--seeds", "2"])
         assert isinstance(again.exception, UserError) and len(fake.commands) == commands, again.output
         line = str(again.exception)
-        assert "\n" not in line and "stopped for safety" in line and "workspace breach: measured z = 400.0" in line and "--acknowledge-stop" in line
+        assert "\n" not in line and "stopped for safety" in line and "--acknowledge-stop" in line, line
+        # the fake keeps moving toward the next streamed target before the read: z is above the box (top 300), not exactly 400
+        breach = re.search(r"workspace breach: measured z = (\d+\.\d) mm", line)
+        assert breach is not None and float(breach.group(1)) > 300.0, line
         acknowledged = CliRunner().invoke(cli.app, [*run_args, "--seeds", "2", "--acknowledge-stop", "--dry-run"])
     finally:
         del os.environ["HARNESS_DATA_DIR"]
