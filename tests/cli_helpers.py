@@ -22,3 +22,18 @@ def harness(*args: str, timeout: float = 300, env: dict | None = None, cwd: Path
         cwd=cwd or ROOT,
         stdin=subprocess.DEVNULL,
     )
+
+
+def harness_in_process(capsys, *args: str) -> subprocess.CompletedProcess:
+    """`harness ARGS` through the console script's `main` in this process: its exit code, stdout
+    and stderr, as a subprocess would give them, without its seconds of imports. For commands that
+    run nothing heavy (usage errors, refusals, --dry-run); runs go through `harness`."""
+    from harness.cli import main
+
+    try:
+        main(list(args))
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(list(args), code, captured.out, captured.err)

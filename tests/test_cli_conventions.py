@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from rich.cells import cell_len
 
-from tests.cli_helpers import ROOT, harness
+from tests.cli_helpers import ROOT, harness, harness_in_process
 
 TOY = {"HARNESS_IMPORTS": "tests.toy_task", "COLUMNS": "80"}
 
@@ -27,34 +27,36 @@ def _one_error_line(proc: subprocess.CompletedProcess) -> str:
     return lines[0]
 
 
-def test_usage_errors_are_one_line_exit_2_with_did_you_mean_and_help_and_version_work(tmp_path):
-    """Item 1."""
+def test_usage_errors_are_one_line_exit_2_with_did_you_mean_and_help_and_version_work(tmp_path, capsys):
+    """Item 1. One usage error, --version and the help go through a real `harness` process; the
+    other usage errors through the same `main` in process."""
     results = tmp_path / "results"
+    assert "unknown command 'rnu': did you mean 'run'?" in _one_error_line(harness("rnu"))
     cases = [
-        (["rnu"], "unknown command 'rnu': did you mean 'run'?"),
         (["run", "--methods", "e2dt", "--tsk", "lift"], "unknown options --methods (did you mean --method?), --tsk (did you mean --task?) for harness run"),
         (["run", "--seed", "abc"], "Invalid value for '--seed'"),
         (["run", "--method", "e2dx", "--task", "nut"], "unknown method 'e2dx' (valid: "),
         (["run", "--method", "e2dt", "--set", "k=0.1"], "--set k: unknown key for method 'e2dt'"),
     ]
     for args, needle in cases:
-        line = _one_error_line(harness(*args, "--results", str(results)) if args[0] == "run" else harness(*args))
+        line = _one_error_line(harness_in_process(capsys, *args, "--results", str(results)))
         assert needle in line, line
-    both = _one_error_line(harness("run", "--method", "e2dx", "--task", "nut", "--results", str(results)))
+    both = _one_error_line(harness_in_process(capsys, "run", "--method", "e2dx", "--task", "nut", "--results", str(results)))
     assert "did you mean 'e2dt'?" in both and "unknown task 'nut'" in both and "did you mean 'nut_assembly'?" in both, both
-    assert "did you mean 'k_over_n'" in _one_error_line(harness("run", "--method", "e2dt", "--set", "k=0.1", "--results", str(results)))
+    assert "did you mean 'k_over_n'" in _one_error_line(harness_in_process(capsys, "run", "--method", "e2dt", "--set", "k=0.1", "--results", str(results)))
     assert not results.exists()
 
     version = harness("--version")
     assert version.returncode == 0 and re.fullmatch(r"harness \d+\.\d+\.\d+ \(git ([0-9a-f]{40}(\+dirty)?|unknown)\)\n", version.stdout), version.stdout
-    for args in (["-h"], ["--help"], ["run", "-h"]):
+    for args in (["-h"], ["--help"]):
         shown = harness(*args, env={"COLUMNS": "100"})
         assert shown.returncode == 0 and "Usage: harness" in shown.stdout, shown.stderr
     bare = harness(env={"COLUMNS": "100"})  # no command: the help, and no empty "error:" line
     assert "Usage: harness" in bare.stdout + bare.stderr and "error:" not in bare.stderr, bare.stderr
-    run_help = harness("run", "-h", env={"COLUMNS": "100"}).stdout
-    assert "KEY=VALUE" in run_help and "<bool>" not in run_help and "<list[str]>" not in run_help
-    assert re.search(r"--dry-run\s+list the jobs", run_help), run_help
+    run_help = harness("run", "-h", env={"COLUMNS": "100"})
+    assert run_help.returncode == 0 and "Usage: harness" in run_help.stdout, run_help.stderr
+    assert "KEY=VALUE" in run_help.stdout and "<bool>" not in run_help.stdout and "<list[str]>" not in run_help.stdout
+    assert re.search(r"--dry-run\s+list the jobs", run_help.stdout), run_help.stdout
 
 
 def _wider_than(text: str, width: int) -> list[str]:
@@ -89,7 +91,8 @@ def test_pytest_shows_its_summary_line_however_it_is_called(tmp_path):
     probe = tmp_path / "test_probe.py"
     probe.write_text("def test_one():\n    assert True\n")
     for extra in ([], ["-q"], ["--durations=15", "-q"]):
-        proc = subprocess.run([sys.executable, "-m", "pytest", "-c", str(ROOT / "pyproject.toml"), "--rootdir", str(tmp_path), "-p", "no:cacheprovider", *extra, str(probe)], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        # -n 0 after the addopts: one process, not two xdist workers (the summary line is the same; 9 s, not 23)
+        proc = subprocess.run([sys.executable, "-m", "pytest", "-c", str(ROOT / "pyproject.toml"), "--rootdir", str(tmp_path), "-p", "no:cacheprovider", "-n", "0", *extra, str(probe)], capture_output=True, text=True, cwd=tmp_path, timeout=120)
         assert proc.returncode == 0, proc.stdout + proc.stderr
         assert re.search(r"^(=+ )?1 passed", proc.stdout, re.MULTILINE), (extra, proc.stdout)
 

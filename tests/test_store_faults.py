@@ -20,7 +20,7 @@ from harness.records.simulator_log import route_mujoco_log
 from harness.records.store import DONE, PARTIAL, RunStore
 from harness.registry import get_task
 from harness.runner import run_one
-from tests.cli_helpers import harness
+from tests.cli_helpers import harness, harness_in_process
 from tests.crash_helpers import killed_after_evaluation
 
 SPEC = RunSpec("bc", "toy_reach", 0, "smoke")
@@ -31,8 +31,12 @@ def _run(results, data_dir, **kw):
     return run_one(SPEC, results, data_dir, device="cpu", show_progress=False, **kw)
 
 
+def _run_args(results, data_dir, *extra) -> list[str]:
+    return ["run", "--method", "bc", "--task", "toy_reach", "--budget", "smoke", "--device", "cpu", "--results", str(results), "--data-dir", str(data_dir), *extra]
+
+
 def _cli_run(results, data_dir, *extra):
-    return harness("run", "--method", "bc", "--task", "toy_reach", "--budget", "smoke", "--device", "cpu", "--results", str(results), "--data-dir", str(data_dir), *extra, env=TOY)
+    return harness(*_run_args(results, data_dir, *extra), env=TOY)
 
 
 def _toy_logs_spec():
@@ -40,15 +44,16 @@ def _toy_logs_spec():
     return task, LogsSpec(task.name, 3, (("expert", 0.5), ("noisy", 0.5)), 0, 20)
 
 
-def test_damaged_records_are_rebuilt_or_one_line_never_a_traceback(tmp_path):
+def test_damaged_records_are_rebuilt_or_one_line_never_a_traceback(tmp_path, capsys):
     """Item 6: a status.json of binary garbage or a JSON list reads as unfinished (dry run) and
-    the run rebuilds it; an empty .sha256 beside a user's dataset is one line, exit 2."""
+    the run rebuilds it; an empty .sha256 beside a user's dataset is one line, exit 2. (The dry
+    runs and the refusal run in process: `harness_in_process`.)"""
     results, data = tmp_path / "results", tmp_path / "data"
     assert _cli_run(results, data).returncode == 0
     folder = RunStore(results).folder(SPEC)
     for garbage in (b"\xff\xfe\x00garbage\x80", b"[1, 2, 3]"):
         folder.status_file.write_bytes(garbage)
-        dry = _cli_run(results, data, "--dry-run")
+        dry = harness_in_process(capsys, *_run_args(results, data, "--dry-run"))
         assert dry.returncode == 0 and "Traceback" not in dry.stderr, dry.stderr
         assert "partial" in dry.stdout
         again = _cli_run(results, data)
@@ -60,7 +65,7 @@ def test_damaged_records_are_rebuilt_or_one_line_never_a_traceback(tmp_path):
     user.write_bytes(dataset.read_bytes())
     checksum_path(user).write_text("")
     other = tmp_path / "other"
-    proc = _cli_run(other, data, "--dataset", str(user))
+    proc = harness_in_process(capsys, *_run_args(other, data, "--dataset", str(user)))
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1, proc.stderr
     assert f"{user}.sha256 holds no sha256" in lines[0]
