@@ -20,6 +20,7 @@ from harness.protocol.budget import get_budget
 from harness.protocol.spec import RunSpec
 
 MEDIUM = get_budget("medium")  # evaluations at 0, 3000, 6000 with 20 episodes
+PROTOCOLS = {"nut_assembly": MEDIUM.to_dict()}  # the records here have no config.json: never compared
 EPISODES = 20
 # the known two-level models: (mean success, between-seed variance of the true rates)
 TRUTH = {"dt": (0.25, 0.0036), "e2dt": (0.40, 0.0064)}
@@ -78,7 +79,7 @@ def _simulated_power(seeds: int, episodes: int, effect_means: tuple[float, float
 
 
 def test_the_records_give_back_the_known_variances_and_run_profile(records):
-    found = arm_records([records], "medium", ["dt", "e2dt"], ["nut_assembly"])
+    found = arm_records([records], "medium", ["dt", "e2dt"], ["nut_assembly"], PROTOCOLS)
     for method, (mean, between) in TRUTH.items():
         model = arm(method, "nut_assembly", found[(method, "nut_assembly")], "medium").model
         assert model.seeds == 200 and model.mean == pytest.approx(mean, abs=0.005)
@@ -89,7 +90,7 @@ def test_the_records_give_back_the_known_variances_and_run_profile(records):
 
 
 def test_the_cheapest_design_reaches_80_percent_power_in_simulation(records):
-    found = arm_records([records], "medium", ["dt", "e2dt"], ["nut_assembly"])
+    found = arm_records([records], "medium", ["dt", "e2dt"], ["nut_assembly"], PROTOCOLS)
     models = {m: arm(m, "nut_assembly", found[(m, "nut_assembly")], "medium").model for m in TRUTH}
     comparison = Comparison("nut_assembly", "e2dt", "dt", models["e2dt"], models["dt"])
     profiles = {m: run_profile(found[(m, "nut_assembly")].profile_runs) for m in TRUTH}
@@ -111,7 +112,7 @@ def test_makespan_puts_the_longest_runs_first():
 
 
 def test_without_records_the_plan_states_its_prior_and_leaves_the_wall_time_unknown(tmp_path):
-    found = arm_records([tmp_path], "medium", ["dt", "e2dt"], ["nut_assembly"])
+    found = arm_records([tmp_path], "medium", ["dt", "e2dt"], ["nut_assembly"], PROTOCOLS)
     said = arm("dt", "nut_assembly", found[("dt", "nut_assembly")], "medium")
     assert said.model == PRIOR and said.said.startswith("prior (no finished runs at medium): mean 50%, between-seed sd 10 points")
     table = designs([Comparison("nut_assembly", "e2dt", "dt", PRIOR, PRIOR)], 0.15, 20, lambda n, m: math.nan)

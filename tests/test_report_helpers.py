@@ -32,15 +32,17 @@ def write_run(
     state: str = "done",
     eval_columns: dict | None = None,
     summary: dict | None = None,
+    budget_fields: dict | None = None,
 ) -> RunFolder:
     """One run record: spec.json, config.json, status.json, eval.csv (success_once = curve at
     `points`; `eval_columns` adds to or replaces columns of every row), selection.csv (rows given),
-    summary.json (final_success_once = curve[-1], and `summary`'s keys)."""
+    summary.json (final_success_once = curve[-1], and `summary`'s keys); config.json's budget is
+    the profile's name and `budget_fields`."""
     spec = RunSpec(method, task, seed, budget, tuple(sorted((overrides or {}).items())))
     folder = RunStore(results).folder(spec)
     folder.path.mkdir(parents=True, exist_ok=True)
     write_json_atomic(folder.spec_file, spec.to_dict())
-    write_json_atomic(folder.config_file, {"config": dict(config or {}), "budget": {"name": budget}})
+    write_json_atomic(folder.config_file, {"config": dict(config or {}), "budget": {"name": budget, **(budget_fields or {})}})
     folder.write_status(state="running", git_commit=commit, command="harness run (synthetic)")
     evals = CsvLog(folder.csv("eval"))
     for steps, success in zip(points, curve, strict=True):

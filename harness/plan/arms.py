@@ -34,6 +34,8 @@ def arm(method: str, task: str, records: ArmRecords, budget: str) -> Arm:
     runs = records.variance_runs
     if len(runs) < 2:
         why = f"{len(runs)} finished run" if runs else "no finished runs"
+        if records.other_protocol:
+            why += f" under today's budget fields; {records.other_protocol} under other fields left out"
         return Arm(method, task, PRIOR, f"prior ({why} at {budget}): mean {100 * PRIOR_MEAN:.0f}%, between-seed sd {100 * PRIOR_BETWEEN_SD:.0f} points")
     model = two_level(np.array([r.final_success for r in runs]), np.array([r.final_episodes for r in runs]))
     seeds = f"{model.seeds} seeds" + ("" if model.seed_level else f" x {model.episodes:.0f} final episodes")

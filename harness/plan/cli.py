@@ -59,12 +59,14 @@ def plan_command(
     from harness.plan.records import arm_records, default_sources
     from harness.plan.run_cost import makespan, run_profile
     from harness.protocol.budget import get_budget
+    from harness.registry import get_task
 
     methods, tasks = _names(method, "--method"), _names(task, "--task")
     check_arguments(methods, tasks, budget, effect, workers)
     profile = get_budget(budget)
     sources = list(records) if records else default_sources()
-    found = arm_records(sources, budget, methods, tasks)
+    protocols = {task: get_budget(budget, get_task(task)).to_dict() for task in tasks}  # the profile as each task calibrates it
+    found = arm_records(sources, budget, methods, tasks, protocols)
     arms = {key: arm(*key, found[key], budget) for key in found}
     profiles = {key: run_profile(found[key].profile_runs) for key in found}
     baseline = methods[0]

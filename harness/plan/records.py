@@ -6,7 +6,9 @@ the committed reports' records, reports/reference/records first). Per method and
 budget, the runs of the default variant (no `--set`) come from the FIRST source that has at
 least two of them, so the variance of one code version is never mixed with another's (records
 of different reports can share run ids); the run profile from the first source with any run
-that has one.
+that has one. Only runs recorded under today's budget fields of their task count (config.json
+`budget` against the profile as the task calibrates it): runs from before a calibration are
+another protocol, left out and counted.
 
 A run's profile (eval.csv and summary.json): evaluation seconds per episode (the sum of
 `eval_wall_s` over the sum of `episodes`), offline seconds (the first evaluation's `wall_s`
@@ -20,9 +22,11 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
+from harness.records.recorded_budget import field_differences
 from harness.records.store import RunStore
 
 
@@ -68,35 +72,46 @@ def _run(path: Path, source: Path, method: str, task: str, seed: int) -> PlanRun
     return PlanRun(method, task, seed, source, float(summary.get("final_success_once", last["success_once"])), episodes, offline, online, per_episode)
 
 
-def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str]) -> list[PlanRun]:
-    """The finished default-variant runs of `budget` under `source` for these methods and tasks."""
-    runs = []
+def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], protocols: dict[str, dict[str, Any]]) -> tuple[list[PlanRun], list[tuple[str, str]]]:
+    """The finished default-variant runs of `budget` under `source` for these methods and tasks
+    that ran under today's budget fields of their task (`protocols`: task -> Budget.to_dict(),
+    the profile as the task calibrates it); and (method, task) of each run recorded under other
+    fields (a calibration since, an edited profile), which the plan does not use."""
+    runs, other_protocol = [], []
     for folder in RunStore(source).finished():
         spec = folder.read_json(folder.spec_file) or {}
         if spec.get("budget") != budget or spec.get("method") not in methods or spec.get("task") not in tasks or spec.get("overrides"):
             continue
+        recorded = (folder.read_json(folder.config_file) or {}).get("budget")
+        if isinstance(recorded, dict) and field_differences(recorded, protocols[str(spec["task"])]):
+            other_protocol.append((str(spec["method"]), str(spec["task"])))
+            continue
         run = _run(folder.path, source, str(spec["method"]), str(spec["task"]), int(spec["seed"]))
         if run is not None:
             runs.append(run)
-    return runs
+    return runs, other_protocol
 
 
 @dataclass(frozen=True)
 class ArmRecords:
-    """The runs of one method on one task the plan uses: for the variance, and for the run profile."""
+    """The runs of one method on one task the plan uses: for the variance, and for the run profile;
+    and how many finished runs of the arm it left out for their other budget fields."""
 
     variance_runs: list[PlanRun]
     profile_runs: list[PlanRun]
+    other_protocol: int = 0
 
 
-def arm_records(sources: list[Path], budget: str, methods: list[str], tasks: list[str]) -> dict[tuple[str, str], ArmRecords]:
-    """(method, task) -> its runs, each part from the first source that has them."""
-    per_source = [read_runs(s, budget, methods, tasks) for s in sources if s.is_dir()]
+def arm_records(sources: list[Path], budget: str, methods: list[str], tasks: list[str], protocols: dict[str, dict[str, Any]]) -> dict[tuple[str, str], ArmRecords]:
+    """(method, task) -> its runs under today's budget fields, each part from the first source that has them."""
+    read = [read_runs(s, budget, methods, tasks, protocols) for s in sources if s.is_dir()]
+    per_source = [runs for runs, _ in read]
+    left_out = [key for _, other in read for key in other]
     arms = {}
     for method in methods:
         for task in tasks:
             groups = [[r for r in runs if r.method == method and r.task == task] for runs in per_source]
             variance = next((g for g in groups if len(g) >= 2), [])
             profile = next((p for g in groups if (p := [r for r in g if r.has_profile])), [])
-            arms[(method, task)] = ArmRecords(sorted(variance, key=lambda r: r.seed), sorted(profile, key=lambda r: r.seed))
+            arms[(method, task)] = ArmRecords(sorted(variance, key=lambda r: r.seed), sorted(profile, key=lambda r: r.seed), left_out.count((method, task)))
     return arms

@@ -14,13 +14,17 @@ from harness.protocol.budget import Budget
 from harness.records.store import RunFolder
 
 
+def field_differences(first: dict[str, Any], second: dict[str, Any]) -> list[tuple[str, Any, Any]]:
+    """(field, first's value, second's) for each protocol field both record and that differs."""
+    keys = sorted((set(first) & set(second)) - {"name", "extra"})
+    return [(key, first[key], second[key]) for key in keys if first[key] != second[key]]
+
+
 def budget_changes(recorded: dict[str, Any] | None, budget: Budget) -> list[str]:
     """'field recorded -> now' for each protocol field that differs (empty: the same protocol)."""
     if not isinstance(recorded, dict):
         return []
-    now = budget.to_dict()
-    keys = sorted((set(recorded) & set(now)) - {"name", "extra"})
-    return [f"{key} {recorded[key]!r} recorded, {now[key]!r} now" for key in keys if recorded[key] != now[key]]
+    return [f"{key} {then!r} recorded, {now!r} now" for key, then, now in field_differences(recorded, budget.to_dict())]
 
 
 def check_recorded_budget(folder: RunFolder, run_id: str, budget: Budget) -> None:

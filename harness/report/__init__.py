@@ -4,6 +4,7 @@ Modules, one idea each:
 
     layout.py            what the paper's tables are (rows, columns, labels); one colour per method
     records.py           finished run records -> tidy frames (runs, eval curves, selection diagnostics, choice usage, online episodes)
+    protocol_check.py    the runs a report compares on a task ran under one set of budget fields
     statistics.py        rliable estimates (stratified bootstrap, fixed seed), env steps to a threshold
     tables.py            a table model rendered as Markdown and as LaTeX (booktabs)
     figures.py           matplotlib/rliable figures as deterministic PNG and PDF bytes

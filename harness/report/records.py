@@ -43,6 +43,7 @@ import pandas as pd
 
 from harness.errors import UserError
 from harness.records.store import DONE, RunFolder, RunStore
+from harness.report.protocol_check import check_one_protocol_per_task
 
 FINAL_COLUMNS = ["final_episodes", "final_return", "final_max_stage"]  # eval.csv's last row: episodes, return, max_stage (NaN where it has no such column)
 RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants", *FINAL_COLUMNS]
@@ -64,6 +65,7 @@ class Records:
     unfinished: list[str] = field(default_factory=list)  # "run_id: state" for folders not (yet) finished
     usage: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=USAGE_COLUMNS))
     online: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=ONLINE_COLUMNS))
+    budgets: dict[str, dict[str, Any]] = field(default_factory=dict)  # run_id -> recorded budget fields (config.json "budget")
 
     def select(self, mask: pd.Series) -> Records:
         runs = self.runs[mask].reset_index(drop=True)
@@ -71,7 +73,9 @@ class Records:
         evals = self.evals[self.evals["run_id"].isin(kept)].reset_index(drop=True)
         usage = self.usage[self.usage["run_id"].isin(kept)].reset_index(drop=True)
         online = self.online[self.online["run_id"].isin(kept)].reset_index(drop=True)
-        return Records(runs, evals, {k: v for k, v in self.configs.items() if k in kept}, list(self.skipped), list(self.unfinished), usage, online)
+        configs = {k: v for k, v in self.configs.items() if k in kept}
+        budgets = {k: v for k, v in self.budgets.items() if k in kept}
+        return Records(runs, evals, configs, list(self.skipped), list(self.unfinished), usage, online, budgets)
 
 
 def read_selection(path: Path) -> pd.DataFrame:
@@ -118,7 +122,7 @@ def choice_usage(frame: pd.DataFrame) -> pd.DataFrame:
     return usage[CHOICE_COLUMNS]
 
 
-def _load_one(folder: RunFolder, selection: pd.DataFrame) -> tuple[dict[str, Any], pd.DataFrame, dict[str, Any]]:
+def _load_one(folder: RunFolder, selection: pd.DataFrame) -> tuple[dict[str, Any], pd.DataFrame, dict[str, Any], dict[str, Any] | None]:
     spec = folder.read_json(folder.spec_file)
     summary = folder.read_json(folder.summary_file)
     for name, data in (("spec.json", spec), ("summary.json", summary)):
@@ -127,7 +131,9 @@ def _load_one(folder: RunFolder, selection: pd.DataFrame) -> tuple[dict[str, Any
     if "final_success_once" not in summary:
         raise ValueError("summary.json has no final_success_once")
     status = folder.status()
-    config = (folder.read_json(folder.config_file) or {}).get("config", {})
+    recorded = folder.read_json(folder.config_file) or {}
+    config = recorded.get("config", {})
+    budget = recorded.get("budget") if isinstance(recorded.get("budget"), dict) else None
     overrides = dict(spec.get("overrides") or {})
     run_id = str(spec.get("run_id") or folder.path.name)
     variant = run_id.split("/")[3] if run_id.count("/") == 4 else ("default" if not overrides else "set")
@@ -161,7 +167,7 @@ def _load_one(folder: RunFolder, selection: pd.DataFrame) -> tuple[dict[str, Any
     evals = evals[["env_steps", "success_once", "return"]].astype({"env_steps": np.int64, "success_once": float, "return": float})
     for key in ("run_id", "budget", "task", "method", "variant", "seed"):
         evals[key] = run[key]
-    return run, evals[EVAL_COLUMNS], config
+    return run, evals[EVAL_COLUMNS], config, budget
 
 
 def _load_usage(selection: pd.DataFrame, run: dict[str, Any]) -> pd.DataFrame:
@@ -208,7 +214,7 @@ def unfinished_reason(folder: RunFolder, state: str) -> str:
 def load_records(results: Path) -> Records:
     """Every finished run under `results`, in sorted run-id order; every other folder holding a
     spec.json is listed in `skipped` (finished but unreadable) or `unfinished`, with why."""
-    runs, evals, usages, onlines, configs, skipped, unfinished = [], [], [], [], {}, [], []
+    runs, evals, usages, onlines, configs, budgets, skipped, unfinished = [], [], [], [], {}, {}, [], []
     for folder in RunStore(results).iter_folders():
         state = folder.state()
         if state != DONE:
@@ -216,7 +222,7 @@ def load_records(results: Path) -> Records:
             continue
         try:
             selection = read_selection(folder.csv("selection"))
-            run, run_evals, config = _load_one(folder, selection)
+            run, run_evals, config, budget = _load_one(folder, selection)
             usage = _load_usage(selection, run)
             online = _load_online(folder, run)
         except (ValueError, KeyError, TypeError, pd.errors.ParserError) as exc:
@@ -229,6 +235,8 @@ def load_records(results: Path) -> Records:
         if not online.empty:
             onlines.append(online)
         configs[run["run_id"]] = config
+        if budget is not None:
+            budgets[run["run_id"]] = budget
     run_frame = pd.DataFrame(runs, columns=RUN_COLUMNS).sort_values("run_id", kind="stable").reset_index(drop=True)
     eval_frame = pd.concat(evals, ignore_index=True) if evals else pd.DataFrame(columns=EVAL_COLUMNS)
     eval_frame = eval_frame.sort_values(["run_id", "env_steps"], kind="stable").reset_index(drop=True)
@@ -236,7 +244,7 @@ def load_records(results: Path) -> Records:
     usage_frame = usage_frame.sort_values(["run_id", "env_steps", "source"], kind="stable").reset_index(drop=True)
     online_frame = pd.concat(onlines, ignore_index=True) if onlines else pd.DataFrame(columns=ONLINE_COLUMNS)
     online_frame = online_frame.sort_values(["run_id", "episode"], kind="stable").reset_index(drop=True)
-    return Records(run_frame, eval_frame, configs, sorted(skipped), sorted(unfinished), usage_frame, online_frame)
+    return Records(run_frame, eval_frame, configs, sorted(skipped), sorted(unfinished), usage_frame, online_frame, budgets)
 
 
 def split_names(text: str | None) -> list[str] | None:
@@ -267,4 +275,6 @@ def filter_records(records: Records, results: Path, budget: str | None, tasks: l
         if unknown:
             raise UserError(f"{option} {','.join(unknown)}: no finished {budget} runs of that {column} under {results} (valid: {', '.join(found)})")
         mask &= runs[column].isin(names)
-    return records.select(mask)
+    selected = records.select(mask)
+    check_one_protocol_per_task(selected.runs, selected.budgets, budget)
+    return selected
