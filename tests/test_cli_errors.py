@@ -5,7 +5,7 @@ too late (after the offline logs were made, a job file written, ...) leaves some
 
 import pytest
 
-from tests.cli_helpers import harness
+from tests.cli_helpers import harness, harness_in_process
 
 RUN_LIFT = ["run", "--method", "bc", "--task", "lift", "--budget", "smoke"]
 E2DT_LIFT = ["run", "--method", "e2dt", "--task", "lift", "--budget", "smoke"]
@@ -48,11 +48,14 @@ E2DT_LIFT = ["run", "--method", "e2dt", "--task", "lift", "--budget", "smoke"]
         (["bench", "nope"], "unknown benchmark 'nope' (valid: "),
     ],
 )
-def test_user_error_is_one_line_exit_2_and_writes_nothing(tmp_path, args, needle):
+def test_user_error_is_one_line_exit_2_and_writes_nothing(tmp_path, args, needle, capsys, monkeypatch):
+    """Through the console script's `main` in process, in the empty working directory (a real
+    `harness` process prints the same line: tests/test_cli_conventions.py runs one)."""
     cwd, results, data = tmp_path / "cwd", tmp_path / "results", tmp_path / "data"
     cwd.mkdir()
+    monkeypatch.chdir(cwd)
     options = {"run": ["--results", str(results), "--data-dir", str(data)], "data": ["--data-dir", str(data)]}.get(args[0], [])
-    proc = harness(*args, *options, cwd=cwd)
+    proc = harness_in_process(capsys, *args, *options)
     assert proc.returncode == 2, proc.stderr
     lines = [line for line in proc.stderr.strip().splitlines() if line.strip()]
     assert len(lines) == 1, proc.stderr
