@@ -106,6 +106,10 @@ class BlockStackTask(RobosuiteTask):
     stage_fn = staticmethod(stages.block_stack_stage)
     default_horizon = 200
 
+    # medium's 100 logs put DT at 1.00 from pretraining on; 30 logs put it at 0.53 at step 0 over
+    # 3 seeds (tasks/README.md, "Calibration")
+    budget_overrides = {"medium": {"dataset_episodes": 30}}
+
     def make_expert(self) -> ExpertPolicy:
         from tasks.robosuite.experts.block_stack import BlockStackExpert
 
