@@ -1,4 +1,5 @@
-"""What a task adapter offers the harness (DESIGN.md, "Contracts: Task").
+"""What a task adapter offers the harness (DESIGN.md, "Contracts": Task; DESIGN.md is the
+project's design document, kept beside the repository at ../shared/DESIGN.md, not in it).
 
 A task is registered with `@register_task(name)` on a `Task` subclass. Its environment is a
 `gymnasium.Env` with:

@@ -37,7 +37,7 @@ budgets:
     sample_steps: 4
     sample_batch: 128
     fidelity_queries: 64
-  quick:                         # ~8 min a run on the loaded 2-core machine (methods/README.md)
+  quick:                         # aimed at ~8 min a run on the 2-core machine; lift took 540 s and 2,326 s under load (methods/README.md, c1ed368)
     net_arch: [128, 128]
     batch_size: 128
     gradient_steps: 2

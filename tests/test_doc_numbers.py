@@ -1,0 +1,166 @@
+"""The measured numbers of the docs' most quoted tables, re-derived from the committed records.
+
+Each test parses one table or sentence of a doc and compares its numbers with the records they
+were copied from, at the precision the doc prints; it fails when either side changes (the
+calibration table's bootstrap CIs are left out: no committed file holds them):
+
+- README.md, "What it ends with today" (the main job) against
+  reports/calibration/records/nut_assembly-quick-ep200-off8000 (eval.csv, summary.json);
+- README.md, "The reference benchmark: what it shows so far" (v1's table) against
+  reports/reference-2026-12-15 (results.csv and each run's last eval.csv row);
+- tasks/README.md, "Calibration": the lift and nut_assembly rows against reports/calibration
+  and reports/online records;
+- methods/README.md, "synther vs sac at `medium`" against reports/baselines/records.
+
+Reading only markdown, CSV and JSON, it runs in well under a second.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+NUMBER = re.compile(r"-?\d[\d,]*(?:\.\d+)?")
+
+
+def _flat(path: str) -> str:
+    return " ".join((REPO / path).read_text(encoding="utf-8").split())
+
+
+def _table(path: str, header_start: str) -> list[list[str]]:
+    """The body rows (cells stripped) of the markdown table whose header line starts so."""
+    lines = (REPO / path).read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(header_start))
+    rows = []
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        rows.append([cell.strip() for cell in line.strip().strip("|").split("|")])
+    return rows
+
+
+def _numbers(text: str) -> list[str]:
+    return NUMBER.findall(text)
+
+
+def _printed(value: float, like: str) -> str:
+    """`value` printed as the doc printed `like`: the same decimals, thousands commas."""
+    decimals = len(like.split(".")[1]) if "." in like else 0
+    return f"{value:,.{decimals}f}"
+
+
+def _assert_printed(doc: list[str], values: list[float], where: str) -> None:
+    assert len(doc) == len(values), f"{where}: {doc} against {len(values)} record values"
+    assert doc == [_printed(v, d) for v, d in zip(values, doc, strict=True)], f"{where}: doc {doc}, records {values}"
+
+
+def _evals(run: Path) -> list[dict]:
+    with (run / "eval.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def _summary(run: Path) -> dict:
+    return json.loads((run / "summary.json").read_text())
+
+
+def test_readme_main_job_matches_its_calibration_records():
+    run = REPO / "reports/calibration/records/nut_assembly-quick-ep200-off8000/quick/nut_assembly/e2dt/default/seed0"
+    text = _flat("README.md")
+    match = re.search(
+        r"final success (\S+) \(seed 0; evaluations (\S+) / (\S+) / (\S+) at 0 / 1,500 / 3,000 env steps over "
+        r"(\d+) episodes each, return (\S+) / (\S+) / (\S+); ([\d,]+) s of wall time",
+        text,
+    )
+    assert match, "README.md's main-job sentence changed shape; update this test with it"
+    final, *rest = match.groups()
+    evals = _evals(run)
+    summary = _summary(run)
+    assert [int(r["env_steps"]) for r in evals] == [0, 1500, 3000]
+    _assert_printed([final], [summary["final_success_once"]], "final success")
+    _assert_printed(rest[:3], [float(r["success_once"]) for r in evals], "evaluations")
+    assert {int(r["episodes"]) for r in evals} == {int(rest[3])}
+    _assert_printed(rest[4:7], [float(r["return"]) for r in evals], "returns")
+    _assert_printed(rest[7:], [summary["wall_s"]], "wall")
+
+
+def test_readme_reference_v1_table_matches_its_frozen_records():
+    folder = REPO / "reports/reference-2026-12-15"
+    with (folder / "results.csv").open() as f:
+        results = {(r["item"], r["method"], r["metric"]): r for r in csv.DictReader(f) if r["task"] == "nut_assembly"}
+    finals: dict[str, list[float]] = {}
+    for spec_file in sorted((folder / "records/medium/nut_assembly").glob("*/*/seed*/spec.json")):
+        spec = json.loads(spec_file.read_text())
+        key = spec["method"] + "".join(f"[{k}={v}]" for k, v in sorted(spec["overrides"].items()))
+        finals.setdefault(key, []).append(float(_evals(spec_file.parent)[-1]["success_once"]))
+
+    def estimate(item: str, method: str, metric: str) -> list[float]:
+        row = results[(item, method, metric)]
+        return [float(row[column]) for column in ("value", "ci_low", "ci_high")]
+
+    labels = {"`dt`": "dt", "`e2dt`": "e2dt", "`e2dt --set is_exponent=0.5`": "e2dt[is_exponent=0.5]"}
+    rows = _table("README.md", "| method | final success % | per-seed final |")
+    assert len(rows) == 6
+    for method_cell, success, per_seed, redundancy, diversity in rows:
+        label = method_cell.split(" (")[0]
+        method = labels.get(label, label.strip("`"))
+        _assert_printed(_numbers(success), estimate("table1_robosuite", method, "success_pct"), f"{method} success")
+        _assert_printed(_numbers(per_seed), finals[method], f"{method} per-seed finals")
+        if redundancy == "—":  # relo: no selection diagnostics in Table III
+            assert ("table3_ablation_nut_assembly", method, "redundancy_pct") not in results
+            continue
+        _assert_printed(_numbers(redundancy), estimate("table3_ablation_nut_assembly", method, "redundancy_pct"), f"{method} redundancy")
+        _assert_printed(_numbers(diversity), estimate("table3_ablation_nut_assembly", method, "diversity"), f"{method} diversity")
+
+
+def _final_and_step0(records: Path) -> tuple[list[float], list[float], list[float]]:
+    runs = sorted(records.glob("seed*"), key=lambda p: int(p.name[4:]))
+    step0 = [float(_evals(r)[0]["success_once"]) for r in runs]
+    final = [_summary(r)["final_success_once"] for r in runs]
+    minutes = [_summary(r)["wall_s"] / 60 for r in runs]
+    return step0, final, minutes
+
+
+def test_tasks_readme_calibration_rows_match_their_pilots():
+    rows = {(r[0], r[1]): r for r in _table("tasks/README.md", "| task | profile | calibration | DT step-0 success")}
+    calibration = REPO / "reports/calibration/records"
+
+    # lift at medium, 5 logs: "0.45 / 0.35 / 0.15 = 0.32 [...]", final likewise, "33–50 min"
+    step0, final, minutes = _final_and_step0(calibration / "lift-ep5/medium/lift/dt/default")
+    _, _, _, step0_cell, final_cell, wall_cell, _ = rows[("lift", "medium")]
+    _assert_printed(_numbers(step0_cell)[:4], [*step0, sum(step0) / 3], "lift step 0")
+    _assert_printed(_numbers(final_cell)[:4], [*final, sum(final) / 3], "lift final")
+    _assert_printed(_numbers(wall_cell), [min(minutes), max(minutes)], "lift walls")
+
+    # nut_assembly at quick, the main job: "e2dt seed 0: 0.50 (10 episodes)", "0.50", "31 min"
+    run = calibration / "nut_assembly-quick-ep200-off8000/quick/nut_assembly/e2dt/default/seed0"
+    _, _, _, step0_cell, final_cell, wall_cell, _ = rows[("nut_assembly", "quick")]
+    step0_row = _evals(run)[0]
+    _assert_printed(_numbers(step0_cell.split(": ")[1]), [float(step0_row["success_once"]), float(step0_row["episodes"])], "nut quick step 0")
+    _assert_printed(_numbers(final_cell), [_summary(run)["final_success_once"]], "nut quick final")
+    _assert_printed(_numbers(wall_cell), [_summary(run)["wall_s"] / 60], "nut quick wall")
+
+    # nut_assembly at medium: the profile's 100 logs (reports/online, 5 seeds) and 200 logs tried (3 seeds)
+    step0_100, final_100, _ = _final_and_step0(REPO / "reports/online/records/medium/nut_assembly/dt/default")
+    step0_200, final_200, minutes_200 = _final_and_step0(calibration / "nut_assembly-ep200/medium/nut_assembly/dt/default")
+    _, _, calibration_cell, step0_cell, final_cell, wall_cell, _ = rows[("nut_assembly", "medium")]
+    _assert_printed(_numbers(calibration_cell.split("logs give ")[1])[:6], [*step0_100, sum(step0_100) / 5], "nut 100 logs step 0")
+    _assert_printed(_numbers(step0_cell.split("tried: ")[1])[:4], [*step0_200, sum(step0_200) / 3], "nut 200 logs step 0")
+    _assert_printed([_numbers(final_cell)[1], _numbers(final_cell)[3]], [sum(final_100) / 5, sum(final_200) / 3], "nut finals")
+    _assert_printed(_numbers(wall_cell), [min(minutes_200), max(minutes_200)], "nut 200 logs walls")
+
+
+def test_methods_readme_synther_vs_sac_medium_table_matches_the_baselines_records():
+    records = REPO / "reports/baselines/records/medium"
+    rows = _table("methods/README.md", "| task | seed | synther success_once 0 / 3000 / 6000 |")
+    assert {(r[0], r[1]) for r in rows} == {(t, s) for t in ("lift", "pick_place") for s in "012"}
+    for task, seed, *cells in rows:
+        for method, (success, returns, wall) in (("synther", cells[:3]), ("sac", cells[3:])):
+            run = records / task / method / "default" / f"seed{seed}"
+            evals = _evals(run)
+            where = f"{task} seed {seed} {method}"
+            _assert_printed(_numbers(success), [float(r["success_once"]) for r in evals], f"{where} success")
+            _assert_printed(_numbers(returns), [float(r["return"]) for r in evals], f"{where} return")
+            _assert_printed(_numbers(wall.split(" s")[0]), [_summary(run)["wall_s"]], f"{where} wall")
