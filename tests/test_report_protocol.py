@@ -61,6 +61,17 @@ def test_the_plan_uses_only_runs_recorded_under_the_tasks_budget_fields_today(tm
     assert json.loads((tmp_path / "medium/nut_assembly/dt/default/seed3/config.json").read_text())["budget"]["dataset_episodes"] == medium["dataset_episodes"]
 
 
+def test_the_plan_uses_runs_whose_only_other_field_is_the_final_evaluations_episodes(tmp_path):
+    # the plan chooses final_eval_episodes: runs recorded with another count still estimate the
+    # variances (the two-level model takes each run's own episode count) and the run profile
+    medium = get_budget("medium").to_dict()
+    for seed in (0, 1):
+        _plan_run(tmp_path, seed, medium | {"final_eval_episodes": None})
+    powered = {"nut_assembly": medium | {"final_eval_episodes": 100}}
+    found = arm_records([tmp_path], "medium", ["dt"], ["nut_assembly"], powered)[("dt", "nut_assembly")]
+    assert [r.seed for r in found.variance_runs] == [0, 1] and found.other_protocol == 0
+
+
 def test_the_plan_command_reads_the_tasks_calibrated_budget(tmp_path, capsys, monkeypatch):
     from harness.registry import get_task
 

@@ -8,7 +8,10 @@ least two of them, so the variance of one code version is never mixed with anoth
 of different reports can share run ids); the run profile from the first source with any run
 that has one. Only runs recorded under today's budget fields of their task count (config.json
 `budget` against the profile as the task calibrates it): runs from before a calibration are
-another protocol, left out and counted.
+another protocol, left out and counted. `final_eval_episodes` is the one field not compared: the
+plan exists to choose it, and the two-level model already takes each run's own final-evaluation
+episodes (eval.csv `episodes`) and its seconds an episode, so runs with another final evaluation
+estimate the same variances and profile.
 
 A run's profile (eval.csv and summary.json): evaluation seconds per episode (the sum of
 `eval_wall_s` over the sum of `episodes`), offline seconds (the first evaluation's `wall_s`
@@ -28,6 +31,8 @@ import pandas as pd
 
 from harness.records.recorded_budget import field_differences
 from harness.records.store import RunStore
+
+PLANNED_FIELDS = {"final_eval_episodes"}  # budget fields a run may differ in and still inform the plan
 
 
 @dataclass(frozen=True)
@@ -83,7 +88,7 @@ def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], p
         if spec.get("budget") != budget or spec.get("method") not in methods or spec.get("task") not in tasks or spec.get("overrides"):
             continue
         recorded = (folder.read_json(folder.config_file) or {}).get("budget")
-        if isinstance(recorded, dict) and field_differences(recorded, protocols[str(spec["task"])]):
+        if isinstance(recorded, dict) and [d for d in field_differences(recorded, protocols[str(spec["task"])]) if d[0] not in PLANNED_FIELDS]:
             other_protocol.append((str(spec["method"]), str(spec["task"])))
             continue
         run = _run(folder.path, source, str(spec["method"]), str(spec["task"]), int(spec["seed"]))
