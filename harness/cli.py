@@ -121,7 +121,7 @@ def run_command(
     obs_mode: Annotated[str | None, typer.Option(help="observation mode of every task: state, rgbd (ManiSkill tasks) or rgb (myCobot and its sim twins); default: each task's")] = None,
     seed: Annotated[int | None, typer.Option(help="one seed")] = None,
     seeds: Annotated[str | None, typer.Option(help="seeds: 0-4, or 0,2,5")] = None,
-    budget: Annotated[str, typer.Option(help="budget profile: smoke, quick, medium, medium_long, paper")] = "quick",
+    budget: Annotated[str, typer.Option(help="budget profile: smoke, quick, medium, medium_long, paper, credibility")] = "quick",
     set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE", help="hyperparameter override key=value (repeatable)")] = None,
     results: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
     data_dir: Annotated[Path | None, typer.Option(help="dataset cache folder")] = None,

@@ -19,7 +19,7 @@ E2DT_LIFT = ["run", "--method", "e2dt", "--task", "lift", "--budget", "smoke"]
         ([*RUN_LIFT, "--seeds", "3-1"], "bad seed range '3-1'"),
         ([*RUN_LIFT, "--set", "wat=1"], "--set wat: unknown key for method 'bc' (valid: "),
         ([*RUN_LIFT, "--set", "hidden=big"], "--set hidden='big': expected int"),
-        ([*RUN_LIFT, "--budget", "huge"], "unknown budget 'huge' (valid: medium, medium_long, paper, quick, smoke)"),
+        ([*RUN_LIFT, "--budget", "huge"], "unknown budget 'huge' (valid: credibility, medium, medium_long, paper, quick, smoke)"),
         ([*RUN_LIFT, "--device", "tpu"], "unknown device 'tpu' (valid: auto, cpu, cuda)"),
         ([*RUN_LIFT, "--launcher", "kube"], "unknown launcher 'kube' (valid: local, ray, slurm)"),
         ([*RUN_LIFT, "--workers", "0"], "--workers 0: must be >= 1"),

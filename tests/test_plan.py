@@ -135,7 +135,7 @@ def test_the_command_prints_the_design_and_its_wall_time(records, capsys):
     [
         (["--method", "dt,nope"], "unknown method 'nope' (valid: "),
         (["--task", "nut_assembli"], "unknown task 'nut_assembli' (valid: "),
-        (["--budget", "huge"], "unknown budget 'huge' (valid: medium, medium_long, paper, quick, smoke)"),
+        (["--budget", "huge"], "unknown budget 'huge' (valid: credibility, medium, medium_long, paper, quick, smoke)"),
         (["--effect", "1.5"], "--effect 1.5: give the difference in success rate to detect as a fraction in (0, 1)"),
         (["--method", "dt"], "--method dt: give at least two methods"),
     ],

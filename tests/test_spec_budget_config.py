@@ -73,3 +73,16 @@ def test_a_profile_can_use_another_profiles_method_settings():
     text = "a: {dataset_episodes: 1, dataset_mix: {expert: 1.0}, dataset_seed: 0, offline_steps: 0, online_steps: 1, eval_every: 1, eval_episodes: 1, method_configs: b}"
     with pytest.raises(UserError, match=r"budget 'a': method_configs 'b' is not a profile \(valid: a\)"):
         load_budgets(text)
+
+
+def test_the_credibility_profile_runs_from_scratch_with_the_reference_sac_settings():
+    """issue 32: one random log episode, no offline updates, 100,000 online env steps; sac and her
+    take the robosuite benchmark's SAC schedule (random warm-up, 0.4 updates per env step)."""
+    budget = get_budget("credibility")
+    assert (budget.dataset_episodes, dict(budget.dataset_mix), budget.offline_steps, budget.online_steps) == (1, {"random": 1.0}, 0, 100_000)
+    assert budget.eval_points() == list(range(0, 100_001, 10_000))
+    for method in ("sac", "her"):
+        cfg = resolve_config(method, "lift", "credibility", ())
+        assert cfg["net_arch"] == [256, 256] and cfg["batch_size"] == 128 and cfg["learning_starts"] == 3300
+        assert cfg["gradient_steps"] / cfg["train_freq"] == pytest.approx(0.4)
+    assert resolve_config("sac", "lift", "medium", ())["learning_starts"] == 0

@@ -48,7 +48,7 @@ def check_arguments(methods: list[str], tasks: list[str], budget: str, effect: f
 def plan_command(
     method: Annotated[str, typer.Option(help="methods, comma-separated; the first is the baseline the others are compared with")],
     task: Annotated[str, typer.Option(help="tasks, comma-separated: one design serves them all")],
-    budget: Annotated[str, typer.Option(help="budget profile of the planned runs (and of the records read): smoke, quick, medium, medium_long, paper")],
+    budget: Annotated[str, typer.Option(help="budget profile of the planned runs (and of the records read): smoke, quick, medium, medium_long, paper, credibility")],
     effect: Annotated[float, typer.Option(help="difference in mean final success to detect, a fraction in (0, 1): 0.15 = 15 points")],
     workers: Annotated[int, typer.Option(help="runs at a time (harness run --workers)")] = 2,
     records: Annotated[list[Path] | None, typer.Option(help="results folders to read, in order (repeatable; default: results, then reports/*/records, reference first)")] = None,

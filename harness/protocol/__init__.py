@@ -1,6 +1,6 @@
 """The budget protocol: what every method of a comparison shares, so that runs compare fairly.
 
-budget.py             the budget profiles (smoke / quick / medium / medium_long / paper) of budgets.yaml (package data),
+budget.py             the budget profiles (smoke / quick / medium / medium_long / paper / credibility) of budgets.yaml (package data),
                       and a task's calibration of them (Task.budget_overrides, Budget.for_task)
 spec.py               RunSpec: one run (method, task, seed, budget, overrides) and its stable run id
 episode_end.py        where an episode ends (horizon, or also the first success) and its success credit

@@ -1,4 +1,4 @@
-"""Budget profiles (smoke / quick / medium / medium_long / paper) loaded from `harness/protocol/budgets.yaml`."""
+"""Budget profiles (smoke / quick / medium / medium_long / paper / credibility) loaded from `harness/protocol/budgets.yaml`."""
 
 from __future__ import annotations
 

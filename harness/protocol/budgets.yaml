@@ -104,6 +104,25 @@ medium_long:
   end_on_success: false
   success_credit: none
 
+# credibility: issue 32's check that an RL baseline learns at all, at a budget where a published
+# reference shows learning (reports/credibility/PLAN.md: rlkit SAC on robosuite Lift, OSC_POSE,
+# 20 Hz, first success at 33k-68k env steps in 5 of 5 seeds). From scratch: one random log
+# episode (the harness needs >= 1; 100 transitions beside 100,000) and no offline updates, then
+# 100,000 online env steps with an evaluation every 10,000. Not a comparison profile: the methods'
+# `credibility` sections (sac, her) carry the reference's settings; other methods run their defaults.
+credibility:
+  dataset_episodes: 1
+  dataset_mix: {random: 1.0}
+  dataset_seed: 0
+  offline_steps: 0
+  online_steps: 100000
+  eval_every: 10000
+  eval_episodes: 20
+  eval_seed_base: 100000
+  final_eval_episodes: null
+  horizon: null
+  end_on_success: false
+  success_credit: none
 paper:
   dataset_episodes: 500
   dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}

@@ -27,3 +27,10 @@ budgets:
   medium:
     net_arch: [128, 128]
     batch_size: 128
+  credibility:                 # the robosuite v1.0 benchmark's rlkit SAC (reports/credibility/PLAN.md, 1a)
+    net_arch: [256, 256]
+    batch_size: 128
+    learning_rate: 0.0005      # rlkit: policy 1e-3, critics 5e-4; SB3 has one rate, the critics' here
+    learning_starts: 3300      # uniform random actions before the first update (rlkit min_num_steps_before_training)
+    train_freq: 5              # 2 updates every 5 env steps: rlkit's 1,000 updates per 2,500 steps (0.4 per step)
+    gradient_steps: 2
