@@ -37,8 +37,9 @@ def name_table(title: str, name_header: str, headers: Sequence[str], rows: Seque
 
 
 def transposed_table(title: str, row_header: str, columns: Sequence[str], rows: dict[str, Sequence[str]]) -> Table:
-    """Many long headers over few rows (budget profiles): the headers become the first column."""
-    table = Table(title=title)
+    """Many long headers over few rows (budget profiles): the headers become the first column
+    (no outer border, so that six profiles fit 80 columns)."""
+    table = Table(title=title, show_edge=False)
     table.add_column(row_header, no_wrap=True)
     for column in columns:
         table.add_column(column, justify="right", no_wrap=True)
