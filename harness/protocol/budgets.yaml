@@ -123,6 +123,7 @@ credibility:
   horizon: null
   end_on_success: false
   success_credit: none
+
 paper:
   dataset_episodes: 500
   dataset_mix: {expert: 0.3, noisy: 0.3, perturbed: 0.15, early_stop: 0.15, random: 0.1}
