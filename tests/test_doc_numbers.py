@@ -12,7 +12,7 @@ calibration table's bootstrap CIs are left out: no committed file holds them):
   and reports/online records;
 - methods/README.md, "synther vs sac at `medium`" against reports/baselines/records.
 
-Reading only markdown, CSV and JSON, it runs in well under a second.
+Reading only markdown, CSV and JSON, it runs in about 2 s (1.7 s for the 4 tests, 2026-12-21).
 """
 
 from __future__ import annotations
@@ -115,7 +115,7 @@ def test_readme_reference_v1_table_matches_its_frozen_records():
         _assert_printed(_numbers(diversity), estimate("table3_ablation_nut_assembly", method, "diversity"), f"{method} diversity")
 
 
-def _final_and_step0(records: Path) -> tuple[list[float], list[float], list[float]]:
+def _step0_final_minutes(records: Path) -> tuple[list[float], list[float], list[float]]:
     runs = sorted(records.glob("seed*"), key=lambda p: int(p.name[4:]))
     step0 = [float(_evals(r)[0]["success_once"]) for r in runs]
     final = [_summary(r)["final_success_once"] for r in runs]
@@ -128,7 +128,7 @@ def test_tasks_readme_calibration_rows_match_their_pilots():
     calibration = REPO / "reports/calibration/records"
 
     # lift at medium, 5 logs: "0.45 / 0.35 / 0.15 = 0.32 [...]", final likewise, "33–50 min"
-    step0, final, minutes = _final_and_step0(calibration / "lift-ep5/medium/lift/dt/default")
+    step0, final, minutes = _step0_final_minutes(calibration / "lift-ep5/medium/lift/dt/default")
     _, _, _, step0_cell, final_cell, wall_cell, _ = rows[("lift", "medium")]
     _assert_printed(_numbers(step0_cell)[:4], [*step0, sum(step0) / 3], "lift step 0")
     _assert_printed(_numbers(final_cell)[:4], [*final, sum(final) / 3], "lift final")
@@ -143,8 +143,8 @@ def test_tasks_readme_calibration_rows_match_their_pilots():
     _assert_printed(_numbers(wall_cell), [_summary(run)["wall_s"] / 60], "nut quick wall")
 
     # nut_assembly at medium: the profile's 100 logs (reports/online, 5 seeds) and 200 logs tried (3 seeds)
-    step0_100, final_100, _ = _final_and_step0(REPO / "reports/online/records/medium/nut_assembly/dt/default")
-    step0_200, final_200, minutes_200 = _final_and_step0(calibration / "nut_assembly-ep200/medium/nut_assembly/dt/default")
+    step0_100, final_100, _ = _step0_final_minutes(REPO / "reports/online/records/medium/nut_assembly/dt/default")
+    step0_200, final_200, minutes_200 = _step0_final_minutes(calibration / "nut_assembly-ep200/medium/nut_assembly/dt/default")
     _, _, calibration_cell, step0_cell, final_cell, wall_cell, _ = rows[("nut_assembly", "medium")]
     _assert_printed(_numbers(calibration_cell.split("logs give ")[1])[:6], [*step0_100, sum(step0_100) / 5], "nut 100 logs step 0")
     _assert_printed(_numbers(step0_cell.split("tried: ")[1])[:4], [*step0_200, sum(step0_200) / 3], "nut 200 logs step 0")
