@@ -88,7 +88,8 @@ def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], p
         if spec.get("budget") != budget or spec.get("method") not in methods or spec.get("task") not in tasks or spec.get("overrides"):
             continue
         recorded = (folder.read_json(folder.config_file) or {}).get("budget")
-        if isinstance(recorded, dict) and [d for d in field_differences(recorded, protocols[str(spec["task"])]) if d[0] not in PLANNED_FIELDS]:
+        differing = {key for key, _, _ in field_differences(recorded, protocols[str(spec["task"])])} if isinstance(recorded, dict) else set()
+        if differing - PLANNED_FIELDS:
             other_protocol.append((str(spec["method"]), str(spec["task"])))
             continue
         run = _run(folder.path, source, str(spec["method"]), str(spec["task"]), int(spec["seed"]))
