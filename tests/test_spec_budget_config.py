@@ -37,7 +37,10 @@ def test_budgets_load_and_are_consistent():
     assert get_budget("quick").horizon_for("lift", 150) == 150
     with pytest.raises(UserError, match="unknown budget 'huge'"):
         get_budget("huge")
-    assert all(b.final_eval_episodes is None and b.final_episodes == b.eval_episodes for b in budgets.values())  # as before the field
+    unpowered = {name: b for name, b in budgets.items() if name != "medium"}
+    assert all(b.final_eval_episodes is None and b.final_episodes == b.eval_episodes for b in unpowered.values())  # as before the field
+    assert budgets["medium"].final_episodes == 100 and budgets["medium"].eval_episodes == 20  # reference v2's powered final evaluation
+    assert budgets["medium"].eval_seeds(final=True)[:20] == budgets["medium"].eval_seeds()
     powered = smoke.with_fields(final_eval_episodes=5)
     assert powered.eval_seeds() == [100000, 100001] and powered.eval_seeds(final=True) == [100000 + i for i in range(5)]
     for bad in (0, 2.5, True, "100"):

@@ -36,9 +36,10 @@
 # (numbers the paper does not state are our choices; each is explained in README.md).
 # paper ends episodes on success with the remaining steps credited, as the paper does; the others
 # run to the horizon, as their committed records do (README "Episode end" has the measurement).
-# Every profile keeps final_eval_episodes null (its final evaluation as long as the others), so
-# that runs recorded before the field existed stay the same protocol as new ones; a powered final
-# evaluation (e.g. final_eval_episodes: 100 at medium) is a protocol change of its own.
+# medium's final evaluation has 100 episodes (reference benchmark v2's design: reports/reference/
+# README.md, "v2: its design and cost"); every other profile keeps final_eval_episodes null (its
+# final evaluation as long as the others), so medium_long stays comparable with the medium runs
+# recorded before (reports/online: 20 final episodes, now a protocol of their own).
 
 smoke:
   dataset_episodes: 4
@@ -80,7 +81,7 @@ medium:
   eval_every: 3000
   eval_episodes: 20
   eval_seed_base: 100000
-  final_eval_episodes: null
+  final_eval_episodes: 100
   horizon: null
   end_on_success: false
   success_credit: none
