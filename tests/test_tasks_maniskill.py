@@ -263,8 +263,13 @@ def _finished_eval_csv(results: Path, task: str, method: str) -> list[str]:
     return lines
 
 
+# A hang guard, not a speed target: alone these runs take about 2 min; on a machine shared with
+# benchmark runs and the other xdist worker one took over 400 s (session 14's fresh-clone check).
+CLI_RUN_TIMEOUT_S = 900
+
+
 def test_bc_and_e2dt_smoke_runs_through_the_cli(tmp_path):
-    proc = _finish(_cli(_run_args("pick_cube", tmp_path, "bc,e2dt")), timeout=400)
+    proc = _finish(_cli(_run_args("pick_cube", tmp_path, "bc,e2dt")), timeout=CLI_RUN_TIMEOUT_S)
     assert proc.returncode == 0, proc.stderr[-2000:]
     for method in ("bc", "e2dt"):
         _finished_eval_csv(tmp_path / "res", "pick_cube", method)
@@ -275,7 +280,7 @@ def test_bc_and_e2dt_smoke_runs_through_the_cli(tmp_path):
 
 def test_rgbd_dt_smoke_run_through_the_cli(tmp_path):
     """`--obs-mode rgbd`: the run's task is pick_cube_rgbd, its logs hold the image, the DT has its CNN."""
-    proc = _finish(_cli(_run_args("pick_cube", tmp_path, "dt", "--obs-mode", "rgbd")), timeout=400)
+    proc = _finish(_cli(_run_args("pick_cube", tmp_path, "dt", "--obs-mode", "rgbd")), timeout=CLI_RUN_TIMEOUT_S)
     assert proc.returncode == 0, proc.stderr[-2000:]
     _finished_eval_csv(tmp_path / "res", "pick_cube_rgbd", "dt")
     (logs,) = (tmp_path / "data" / "pick_cube_rgbd").glob("*.hdf5")
