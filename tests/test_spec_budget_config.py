@@ -89,3 +89,12 @@ def test_the_credibility_profile_runs_from_scratch_with_the_reference_sac_settin
         assert cfg["net_arch"] == [256, 256] and cfg["batch_size"] == 128 and cfg["learning_starts"] == 3300
         assert cfg["gradient_steps"] / cfg["train_freq"] == pytest.approx(0.4)
     assert resolve_config("sac", "lift", "medium", ())["learning_starts"] == 0
+
+
+def test_her_is_sac_plus_the_relabelling_and_its_discount_at_every_budget():
+    """her.yaml extends sac.yaml: one place for the shared network, optimiser and budget sizes."""
+    her_only = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
+    for budget in load_budgets():
+        sac, her = resolve_config("sac", "lift", budget, ()), resolve_config("her", "lift", budget, ())
+        assert her == sac | {"gamma": 0.98} | her_only, budget
+        assert sac["gamma"] == 0.99
