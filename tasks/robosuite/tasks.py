@@ -161,6 +161,10 @@ class PickPlaceTask(RobosuiteTask):
     stage_fn = staticmethod(stages.pick_place_stage)
     default_horizon = 250
 
+    # medium's 100 logs (71 % of them successful) put DT at 1.00 at step 0; this mix (about 47 %
+    # successful logs) puts it at 0.52 over 3 seeds (tasks/README.md, "Calibration")
+    budget_overrides = {"medium": {"dataset_mix": {"expert": 0.2, "noisy": 0.2, "perturbed": 0.1, "early_stop": 0.3, "random": 0.2}}}
+
     def make_expert(self) -> ExpertPolicy:
         from tasks.robosuite.experts.pick_place import PickPlaceExpert
 
