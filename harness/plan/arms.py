@@ -4,7 +4,7 @@ With at least two finished runs of the budget (harness/plan/records.py) the mode
 come from them by moments (`two_level`: mean, between-seed variance, episode variance); with
 fewer, from PRIOR: a mean success of 0.5 (the largest episode variance, 0.25) and a between-seed
 sd of 10 points (the reference benchmark's methods on nut_assembly at medium range from 0 to 7.5
-points; reports/reference/tables/headline_detectable.md), which errs on the side of more seeds.
+points; v1's reports/reference-2026-12-15/tables/headline_detectable.md), which errs on the side of more seeds.
 """
 
 from __future__ import annotations
