@@ -10,9 +10,11 @@ calibration table's bootstrap CIs are left out: no committed file holds them):
   reports/reference-2026-12-15 (results.csv and each run's last eval.csv row);
 - tasks/README.md, "Calibration": the lift and nut_assembly rows against reports/calibration
   and reports/online records;
-- methods/README.md, "synther vs sac at `medium`" against reports/baselines/records.
+- methods/README.md, "synther vs sac at `medium`" against reports/baselines/records;
+- reports/reference/README.md, "What is done, what is left" (v2's ledger) against the finished
+  runs in reports/reference/records.
 
-Reading only markdown, CSV and JSON, it runs in about 2 s (1.7 s for the 4 tests, 2026-12-21).
+Reading only markdown, CSV and JSON, it runs in about 2 s (1.7 s for the first 4 tests, 2026-12-21).
 """
 
 from __future__ import annotations
@@ -164,3 +166,35 @@ def test_methods_readme_synther_vs_sac_medium_table_matches_the_baselines_record
             _assert_printed(_numbers(success), [float(r["success_once"]) for r in evals], f"{where} success")
             _assert_printed(_numbers(returns), [float(r["return"]) for r in evals], f"{where} return")
             _assert_printed(_numbers(wall.split(" s")[0]), [_summary(run)["wall_s"]], f"{where} wall")
+
+
+# v2's ledger columns -> (method, overrides) of the runs they count
+LEDGER_ARMS = {
+    "dt": ("dt", {}),
+    "e2dt": ("e2dt", {}),
+    "e2dt β = 0.5": ("e2dt", {"is_exponent": 0.5}),
+    "e2dt-quality-only": ("e2dt-quality-only", {}),
+    "e2dt-diversity-only": ("e2dt-diversity-only", {}),
+    "relo": ("relo", {}),
+    "her": ("her", {}),
+}
+
+
+def test_reference_v2_ledger_lists_the_finished_runs():
+    records = REPO / "reports/reference/records/medium"
+    finished: dict[tuple[str, str, str], set[int]] = {}
+    for summary in records.glob("*/*/*/seed*/summary.json"):
+        spec = json.loads((summary.parent / "spec.json").read_text())
+        key = (spec["task"], spec["method"], json.dumps(spec["overrides"], sort_keys=True))
+        finished.setdefault(key, set()).add(spec["seed"])
+    header = next(line for line in (REPO / "reports/reference/README.md").read_text().splitlines() if line.startswith("| task | dt |"))
+    columns = [cell.strip() for cell in header.strip("|").split("|")][1:-1]  # the arms, not task and commit
+    assert set(columns) == set(LEDGER_ARMS)
+    listed: dict[tuple[str, str, str], set[int]] = {}
+    for row in _table("reports/reference/README.md", "| task | dt |"):
+        for arm, cell in zip(columns, row[1:]):
+            method, overrides = LEDGER_ARMS[arm]
+            seeds = {int(n) for n in re.findall(r"\d+", cell)} if cell not in ("", "—") else set()
+            if seeds:
+                listed[(row[0], method, json.dumps(overrides, sort_keys=True))] = seeds
+    assert listed == finished
