@@ -15,7 +15,7 @@ from harness.cli import main
 from harness.plan.arms import PRIOR, arm
 from harness.plan.design import Comparison, cheapest, designs
 from harness.plan.records import arm_records
-from harness.plan.run_cost import RunProfile, makespan, run_profile
+from harness.plan.run_cost import RunProfile, borrow_missing, makespan, run_profile
 from harness.protocol.budget import get_budget
 from harness.protocol.spec import RunSpec
 
@@ -109,6 +109,25 @@ def test_makespan_puts_the_longest_runs_first():
     assert makespan([3, 3, 2, 2, 2], 2) == 7  # longest first is not always the best split (3 + 3 | 2 + 2 + 2 = 6): a bound within 4/3
     assert makespan([5, 1, 1], 3) == 5 and makespan([1.0] * 4, 1) == 4
     assert RunProfile(10, 20, 2.0, 1).wall_s(MEDIUM, 20) == 10 + 20 + 2.0 * 60
+
+
+def test_an_arm_without_a_profile_borrows_one_and_says_from_where():
+    dt_nut, dt_lift, e2dt_nut = RunProfile(100, 200, 3.0, 5), RunProfile(50, 150, 1.0, 2), RunProfile(120, 260, 4.0, 5)
+    profiles = {("dt", "nut_assembly"): dt_nut, ("dt", "lift"): dt_lift, ("dt", "door_open"): None, ("e2dt", "nut_assembly"): e2dt_nut, ("e2dt", "door_open"): None, ("her", "nut_assembly"): None, ("her", "door_open"): None}
+    filled = borrow_missing(profiles, {"nut_assembly": 300, "lift": 150, "door_open": 200})
+    assert filled[("dt", "nut_assembly")] is dt_nut  # its own stays
+    # the same method on the other tasks, evaluation seconds scaled by the horizons: 3.0 * 200/300, 1.0 * 200/150
+    door = filled[("dt", "door_open")]
+    assert (door.offline_s, door.online_s, door.eval_s_per_episode, door.runs) == pytest.approx((75, 175, (2.0 + 4 / 3) / 2, 7))
+    assert door.borrowed == "dt on lift (horizon 150), nut_assembly (horizon 300), evaluation scaled to horizon 200"
+    # no run of the method anywhere: the mean of the other methods on the same task
+    her = filled[("her", "nut_assembly")]
+    assert (her.offline_s, her.online_s, her.eval_s_per_episode) == pytest.approx((110, 230, 3.5)) and her.borrowed == "the mean of dt, e2dt on nut_assembly"
+    # neither: the mean of every arm with its own profile (borrowed ones are not lent on), scaled: 3.0 * 2/3, 1.0 * 4/3, 4.0 * 2/3
+    anywhere = filled[("her", "door_open")]
+    assert anywhere.eval_s_per_episode == pytest.approx((2.0 + 4 / 3 + 8 / 3) / 3) and anywhere.offline_s == pytest.approx(90)
+    assert anywhere.borrowed == "the mean of every arm with a profile, evaluation scaled to horizon 200"
+    assert borrow_missing({("dt", "lift"): None}, {"lift": 150}) == {("dt", "lift"): None}  # no profile anywhere: unknown
 
 
 def test_without_records_the_plan_states_its_prior_and_leaves_the_wall_time_unknown(tmp_path):

@@ -57,7 +57,7 @@ def plan_command(
     from harness.plan.arms import arm
     from harness.plan.design import Comparison, cheapest, designs
     from harness.plan.records import arm_records, default_sources
-    from harness.plan.run_cost import makespan, run_profile
+    from harness.plan.run_cost import borrow_missing, makespan, run_profile
     from harness.protocol.budget import get_budget
     from harness.registry import get_task
 
@@ -68,7 +68,8 @@ def plan_command(
     protocols = {task: get_budget(budget, get_task(task)).to_dict() for task in tasks}  # the profile as each task calibrates it
     found = arm_records(sources, budget, methods, tasks, protocols)
     arms = {key: arm(*key, found[key], budget) for key in found}
-    profiles = {key: run_profile(found[key].profile_runs) for key in found}
+    horizons = {task: get_budget(budget, get_task(task)).horizon_for(task, get_task(task).default_horizon) for task in tasks}
+    profiles = borrow_missing({key: run_profile(found[key].profile_runs) for key in found}, horizons)
     baseline = methods[0]
     comparisons = [Comparison(t, m, baseline, arms[(m, t)].model, arms[(baseline, t)].model) for t in tasks for m in methods[1:]]
 
@@ -101,7 +102,8 @@ def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, b
             + (
                 "no run profile in the records (eval.csv eval_wall_s, wall_s): wall time unknown"
                 if p is None
-                else f"offline {format_duration(p.offline_s)}, online {format_duration(p.online_s)}, evaluation {p.eval_s_per_episode:.1f} s an episode ({p.runs} runs)"
+                else f"offline {format_duration(p.offline_s)}, online {format_duration(p.online_s)}, evaluation {p.eval_s_per_episode:.1f} s an episode ({p.runs} runs"
+                + (f"; borrowed: none of its own, from {p.borrowed})" if p.borrowed else ")")
             )
         )
     if best is None:

@@ -6,6 +6,12 @@ earlier evaluations + final). The grid's runs (methods x tasks x seeds) go to N 
 first, each to the worker free soonest (LPT scheduling); the grid's wall time is the last to end.
 The per-run times are those recorded, with whatever ran beside them then (the reference
 benchmark's: two runs at a time on 2 cores).
+
+An arm of the plan without a profile of its own borrows one (`borrow_missing`), so that a grid of
+new arms still gets a wall time: first from the same method on the plan's other tasks (the
+seconds an evaluation episode scaled by the ratio of the tasks' horizons; offline and online
+seconds as recorded), else the mean of the other methods on the same task, else the mean of every
+arm that has its own, scaled the same way; it says which. Without any profile it stays unknown.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ class RunProfile:
     online_s: float
     eval_s_per_episode: float
     runs: int  # the records' runs it is the mean of
+    borrowed: str = ""  # "": the arm's own records; else where it was borrowed from
 
     def wall_s(self, budget: Budget, final: int) -> float:
         """One run's wall time with `final` episodes in its last evaluation."""
@@ -38,6 +45,40 @@ def run_profile(runs: list[PlanRun]) -> RunProfile | None:
     if not kept:
         return None
     return RunProfile(float(np.mean([r.offline_s for r in kept])), float(np.mean([r.online_s for r in kept])), float(np.mean([r.eval_s_per_episode for r in kept])), len(kept))
+
+
+def _mean(profiles: list[RunProfile], borrowed: str) -> RunProfile:
+    return RunProfile(
+        float(np.mean([p.offline_s for p in profiles])),
+        float(np.mean([p.online_s for p in profiles])),
+        float(np.mean([p.eval_s_per_episode for p in profiles])),
+        sum(p.runs for p in profiles),
+        borrowed,
+    )
+
+
+def borrow_missing(profiles: dict[tuple[str, str], RunProfile | None], horizons: dict[str, int]) -> dict[tuple[str, str], RunProfile | None]:
+    """Every (method, task) arm's profile: its own, else borrowed (module docstring), else None."""
+    own = {key: p for key, p in profiles.items() if p is not None}
+    filled: dict[tuple[str, str], RunProfile | None] = {}
+    for (method, task), p in profiles.items():
+        if p is not None:
+            filled[(method, task)] = p
+            continue
+        same_method = sorted((t, q) for (m, t), q in own.items() if m == method)
+        same_task = sorted((m, q) for (m, t), q in own.items() if t == task)
+        if same_method:
+            scaled = [RunProfile(q.offline_s, q.online_s, q.eval_s_per_episode * horizons[task] / horizons[t], q.runs) for t, q in same_method]
+            where = ", ".join(f"{t} (horizon {horizons[t]})" for t, _ in same_method)
+            filled[(method, task)] = _mean(scaled, f"{method} on {where}, evaluation scaled to horizon {horizons[task]}")
+        elif same_task:
+            filled[(method, task)] = _mean([q for _, q in same_task], f"the mean of {', '.join(m for m, _ in same_task)} on {task}")
+        elif own:
+            scaled = [RunProfile(q.offline_s, q.online_s, q.eval_s_per_episode * horizons[task] / horizons[t], q.runs) for (m, t), q in sorted(own.items())]
+            filled[(method, task)] = _mean(scaled, f"the mean of every arm with a profile, evaluation scaled to horizon {horizons[task]}")
+        else:
+            filled[(method, task)] = None
+    return filled
 
 
 def makespan(durations: list[float], workers: int) -> float:
