@@ -15,8 +15,9 @@ from harness.cli import main
 from harness.plan.arms import PRIOR, arm
 from harness.plan.design import Comparison, cheapest, designs
 from harness.plan.records import arm_records
-from harness.plan.run_cost import RunProfile, borrow_missing, makespan, run_profile
+from harness.plan.run_cost import RunProfile, borrow_missing, format_duration, makespan, run_profile
 from harness.protocol.budget import get_budget
+from harness.report.power import design_power
 from harness.protocol.spec import RunSpec
 
 MEDIUM = get_budget("medium")  # evaluations at 0, 3000, 6000 with 20 episodes
@@ -147,6 +148,14 @@ def test_the_command_prints_the_design_and_its_wall_time(records, capsys):
     line = next(line for line in out.splitlines() if line.startswith("cheapest: "))
     assert line == "cheapest: 6 seeds x 120 final-evaluation episodes a run (12 runs), about 51 min with 2 worker(s)"
     assert "<- cheapest" in out and "final_eval_episodes: " in out
+    # --seeds N prices a given design: N seeds x medium's 100 final episodes
+    main(["plan", "--method", "dt,e2dt", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--seeds", "3", "--records", str(records)])
+    line = capsys.readouterr().out.splitlines()[-1]
+    found = arm_records([records], "medium", ["dt", "e2dt"], ["nut_assembly"], PROTOCOLS)
+    models = {m: arm(m, "nut_assembly", found[(m, "nut_assembly")], "medium").model for m in ("dt", "e2dt")}
+    power = design_power(0.15, models["e2dt"], models["dt"], 3, 100)
+    wall = makespan([sum(PROFILE[m][:2]) + (2 * 20 + 100) * PROFILE[m][2] for m in ("dt", "e2dt") for _ in range(3)], 2)
+    assert line == f"--seeds 3: 3 seeds x 100 final-evaluation episodes (medium's) a run: power {100 * power:.0f}% for the weakest comparison, 6 runs, about {format_duration(wall)} with 2 worker(s)"
 
 
 @pytest.mark.parametrize(
@@ -157,6 +166,7 @@ def test_the_command_prints_the_design_and_its_wall_time(records, capsys):
         (["--budget", "huge"], "unknown budget 'huge' (valid: credibility, medium, medium_long, paper, quick, smoke)"),
         (["--effect", "1.5"], "--effect 1.5: give the difference in success rate to detect as a fraction in (0, 1)"),
         (["--method", "dt"], "--method dt: give at least two methods"),
+        (["--seeds", "1"], "--seeds 1: give a number of seeds from 2"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(args, message, capsys, tmp_path):

@@ -25,7 +25,7 @@ def _names(text: str, option: str) -> list[str]:
     return names
 
 
-def check_arguments(methods: list[str], tasks: list[str], budget: str, effect: float, workers: int) -> None:
+def check_arguments(methods: list[str], tasks: list[str], budget: str, effect: float, workers: int, seeds: int | None = None) -> None:
     """Every bad name or value at once, one line (UserError)."""
     from harness.protocol.budget import get_budget
     from harness.registry import get_method, get_task
@@ -42,6 +42,8 @@ def check_arguments(methods: list[str], tasks: list[str], budget: str, effect: f
         errors.messages.append(f"--effect {effect}: give the difference in success rate to detect as a fraction in (0, 1), e.g. 0.15 for 15 points")
     if workers < 1:
         errors.messages.append(f"--workers {workers}: must be >= 1")
+    if seeds is not None and not 2 <= seeds <= 1000:
+        errors.messages.append(f"--seeds {seeds}: give a number of seeds from 2 (the least a t-test takes) to 1000")
     errors.raise_any()
 
 
@@ -52,17 +54,18 @@ def plan_command(
     effect: Annotated[float, typer.Option(help="difference in mean final success to detect, a fraction in (0, 1): 0.15 = 15 points")],
     workers: Annotated[int, typer.Option(help="runs at a time (harness run --workers)")] = 2,
     records: Annotated[list[Path] | None, typer.Option(help="results folders to read, in order (repeatable; default: results, then reports/*/records, reference first)")] = None,
+    seeds: Annotated[int | None, typer.Option(help="also price this design: that many seeds x the budget's final-evaluation episodes (its power and wall time)")] = None,
 ) -> None:
     """Seeds x final-evaluation episodes for 80% power to detect --effect, and the wall time with --workers."""
     from harness.plan.arms import arm
-    from harness.plan.design import Comparison, cheapest, designs
+    from harness.plan.design import Comparison, Design, cheapest, designs, weakest_power
     from harness.plan.records import arm_records, default_sources
     from harness.plan.run_cost import borrow_missing, makespan, run_profile
     from harness.protocol.budget import get_budget
     from harness.registry import get_task
 
     methods, tasks = _names(method, "--method"), _names(task, "--task")
-    check_arguments(methods, tasks, budget, effect, workers)
+    check_arguments(methods, tasks, budget, effect, workers, seeds)
     profile = get_budget(budget)
     sources = list(records) if records else default_sources()
     protocols = {task: get_budget(budget, get_task(task)).to_dict() for task in tasks}  # the profile as each task calibrates it
@@ -82,6 +85,18 @@ def plan_command(
     best = cheapest(table)
     for line in plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, best, profile.eval_episodes):
         typer.echo(line)
+    if seeds is not None:
+        episodes = profile.final_episodes
+        given = Design(seeds, episodes, weakest_power(comparisons, effect, seeds, episodes), grid_wall_s(seeds, episodes))
+        typer.echo(given_design_line(given, len(methods) * len(tasks), workers, budget))
+
+
+def given_design_line(d, arms: int, workers: int, budget: str) -> str:
+    """`--seeds N`: the power and wall time of N seeds x the budget's final-evaluation episodes."""
+    from harness.plan.run_cost import format_duration
+
+    wall = "wall time unknown (no run profile to time it)" if math.isnan(d.wall_s) else f"about {format_duration(d.wall_s)} with {workers} worker(s)"
+    return f"--seeds {d.seeds}: {d.seeds} seeds x {d.episodes} final-evaluation episodes ({budget}'s) a run: power {100 * d.power:.0f}% for the weakest comparison, {arms * d.seeds} runs, {wall}"
 
 
 def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, best, eval_episodes) -> list[str]:
