@@ -74,6 +74,19 @@ def test_crash_mid_online_resumes_to_identical_records(method, toy_goals, tmp_pa
     assert len(list(folder.checkpoint_dir.glob("sb3_model-*.pt"))) == 2
 
 
+def test_sac_rows_log_the_critics_start_value_beside_the_discounted_return(tmp_path):
+    """q_start = min(Q1, Q2)(s0, mu(s0)) of each online episode; discounted_return its sum of
+    gamma^t r_t: with gamma = 1 that is the episode's return (the toy's reward is SAC's reward)."""
+    spec = RunSpec("sac", "toy_reach", 0, "smoke", (("gamma", 1.0),))
+    done = run_one(spec, tmp_path / "results", tmp_path / "data", device="cpu", show_progress=False)
+    train = pd.read_csv(done.folder / "train.csv")
+    online, offline = train[train.phase == "online"], train[train.phase == "offline"]
+    assert offline[["q_start", "discounted_return"]].isna().all().all()
+    assert np.isfinite(online["q_start"]).all() and online["q_start"].nunique() == len(online)  # one value per episode, the critics move
+    np.testing.assert_allclose(online["discounted_return"], online["episode_return"], rtol=1e-6)
+    assert (online["episode_return"] < 0).all()  # minus distances: a sum of negative rewards
+
+
 def test_her_replay_holds_the_logs_as_goal_episodes_with_consistent_relabelling(toy_goals, tmp_path):
     """The logged episodes enter HerReplayBuffer with their boundaries; relabelled samples get the
     goal view's reward, and a goal relabelled with its own achieved goal is a success."""

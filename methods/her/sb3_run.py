@@ -19,6 +19,14 @@ A SAC variant adds its own parts through an `SB3Extension` (SynthER: methods/syn
 extra SAC arguments, a step after the logs are loaded, a step after each online env step, and
 files of its own in each checkpoint.
 
+Each online episode's train.csv row also holds `q_start`, the critics' value of its first state
+under the deterministic action, min(Q1, Q2)(s0, μ(s0)) as SAC's target takes it, and
+`discounted_return`, Σ γ^t r_t of the rewards SAC trains on (HER: the goal reward), over the
+episode as run. Q estimates the untruncated return (SAC bootstraps through the time limit), so
+q_start may exceed discounted_return by up to γ^T times the value at the horizon; far more than
+that is the critics' overestimation (reports/credibility/PLAN.md, S2). Neither touches an RNG, so
+the runs are the same as without them.
+
 Logged offline episodes lack the observation after their last action (`Trajectory` stores only
 the observations before each action), so each contributes its first T - 1 transitions.
 """
@@ -39,7 +47,7 @@ from harness.records.atomic_files import write_bytes_atomic
 from harness.records.checkpoint_file import DamagedCheckpoint, checkpoint_bytes, load_checkpoint_file
 from methods.her.sb3_state import buffer_state, model_state, restore_buffer_state, restore_model_state
 
-TRAIN_COLUMNS = ("phase", "updates", "actor_loss", "critic_loss", "ent_coef", "episode_return", "episode_success")
+TRAIN_COLUMNS = ("phase", "updates", "actor_loss", "critic_loss", "ent_coef", "episode_return", "episode_success", "q_start", "discounted_return")
 LOSS_KEYS = {"actor_loss": "train/actor_loss", "critic_loss": "train/critic_loss", "ent_coef": "train/ent_coef"}
 
 
@@ -149,6 +157,16 @@ def load_offline_logs(model: Any, ctx: TrainContext, goal_env: Any | None) -> in
     return added
 
 
+def start_value(model: Any, obs: Any) -> float:
+    """min over the critics of Q(s, μ(s)) at the (vectorised, one env) observation `obs`."""
+    import torch
+
+    with torch.no_grad():
+        tensor, _ = model.policy.obs_to_tensor(obs)
+        action = model.policy.actor(tensor, deterministic=True)
+        return float(torch.min(torch.cat(model.policy.critic(tensor, action), dim=1)).item())
+
+
 def last_losses(model: Any) -> dict[str, float]:
     values = model.logger.name_to_value
     return {name: float(values[key]) if key in values else math.nan for name, key in LOSS_KEYS.items()}
@@ -200,6 +218,8 @@ def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpoint
             self.episode_return = 0.0
             self.episode_success = False
             self.last_step_done = False
+            self.episode_step = 0
+            self.q_start, self.discounted_return = math.nan, 0.0
 
         def _on_rollout_start(self) -> None:
             # the previous rollout's transitions are stored and its gradient steps done
@@ -211,11 +231,16 @@ def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpoint
             extension.on_env_step(self.model)
             info = self.locals["infos"][0]
             done = bool(self.locals["dones"][0])
+            if self.episode_step == 0:  # the model's last observation is still this step's, the episode's first
+                self.q_start = start_value(self.model, self.model._last_obs)
+            self.discounted_return += self.model.gamma**self.episode_step * float(self.locals["rewards"][0])
+            self.episode_step += 1
             self.episode_return += float(info.get("shaped_reward", self.locals["rewards"][0]))
             self.episode_success |= bool(info["success"])
             if done or ctx.online_steps_left == 0:
-                ctx.log_train(phase="online", updates=int(self.model._n_updates), **last_losses(self.model), episode_return=self.episode_return, episode_success=float(self.episode_success))
+                ctx.log_train(phase="online", updates=int(self.model._n_updates), **last_losses(self.model), episode_return=self.episode_return, episode_success=float(self.episode_success), q_start=self.q_start, discounted_return=self.discounted_return)
                 self.episode_return, self.episode_success = 0.0, False
+                self.episode_step, self.q_start, self.discounted_return = 0, math.nan, 0.0
                 ctx.evaluate_if_due(policy)
             self.last_step_done = done
             return ctx.online_steps_left > 0
@@ -267,7 +292,7 @@ def train_sb3(ctx: TrainContext, goal_conditioned: bool, extension: SB3Extension
         steps = min(chunk, ctx.budget.offline_steps - ctx.offline_step)
         model.train(gradient_steps=steps, batch_size=model.batch_size)
         ctx.report_offline(ctx.offline_step + steps)
-        ctx.log_train(phase="offline", updates=int(model._n_updates), **last_losses(model), episode_return=math.nan, episode_success=math.nan)
+        ctx.log_train(phase="offline", updates=int(model._n_updates), **last_losses(model), episode_return=math.nan, episode_success=math.nan, q_start=math.nan, discounted_return=math.nan)
         model.logger.dump(step=ctx.offline_step)
         if ctx.checkpoint_due():
             checkpointer.save("offline")

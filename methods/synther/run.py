@@ -64,7 +64,7 @@ class SynthERExtension(SB3Extension):
         sample_s = time.monotonic() - started
         buffer.set_synthetic(synthetic)
         checks = fidelity(synthetic.flat(), x, ctx.task_info.obs_dim, ctx.task_info.act_dim, np.random.default_rng([ctx.spec.seed, ctx.env_steps]), int(self.cfg["fidelity_queries"]))
-        ctx.log_train(phase="retrain", updates=int(model._n_updates), actor_loss=math.nan, critic_loss=math.nan, ent_coef=math.nan, episode_return=math.nan, episode_success=math.nan,
+        ctx.log_train(phase="retrain", updates=int(model._n_updates), actor_loss=math.nan, critic_loss=math.nan, ent_coef=math.nan, episode_return=math.nan, episode_success=math.nan, q_start=math.nan, discounted_return=math.nan,
                       real_transitions=len(real), synthetic=len(synthetic), diffusion_loss=round(self.diffusion.final_loss, 6), **{k: round(v, 6) for k, v in checks.items()},
                       diffusion_s=round(diffusion_s, 3), sample_s=round(sample_s, 3))
         ctx.log(f"synther retrain on {len(real)} real transitions: {len(synthetic)} synthetic, w1 {checks['w1']:.3f}, dyn_err {checks['dyn_err']:.3f} (real {checks['dyn_err_real']:.3f}), {diffusion_s:.1f}s train + {sample_s:.1f}s sampling")
