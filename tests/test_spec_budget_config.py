@@ -80,7 +80,8 @@ def test_a_profile_can_use_another_profiles_method_settings():
 
 def test_the_credibility_profile_runs_from_scratch_with_the_reference_sac_settings():
     """issue 32: one random log episode, no offline updates, 100,000 online env steps; sac and her
-    take the robosuite benchmark's SAC schedule (random warm-up, 0.4 updates per env step)."""
+    take the robosuite benchmark's SAC schedule (random warm-up, 0.4 updates per env step); synther
+    and maple their own credibility settings (reports/credibility/PLAN.md, 3)."""
     budget = get_budget("credibility")
     assert (budget.dataset_episodes, dict(budget.dataset_mix), budget.offline_steps, budget.online_steps) == (1, {"random": 1.0}, 0, 100_000)
     assert budget.eval_points() == list(range(0, 100_001, 10_000))
@@ -89,6 +90,11 @@ def test_the_credibility_profile_runs_from_scratch_with_the_reference_sac_settin
         assert cfg["net_arch"] == [256, 256] and cfg["batch_size"] == 128 and cfg["learning_starts"] == 3300
         assert cfg["gradient_steps"] / cfg["train_freq"] == pytest.approx(0.4)
     assert resolve_config("sac", "lift", "medium", ())["learning_starts"] == 0
+    synther = resolve_config("synther", "lift", "credibility", ())  # sac's schedule at 5x its update ratio, medium's diffusion
+    assert synther["learning_starts"] == 3300 and synther["gradient_steps"] / synther["train_freq"] == pytest.approx(2.0)
+    assert (synther["diffusion_width"], synther["synthetic_size"], synther["retrain_every"]) == (256, 50_000, 10_000)
+    maple = resolve_config("maple", "lift", "credibility", ())  # from scratch with MAPLE's own warm-up
+    assert (maple["offline_logs"], maple["random_primitives"], maple["updates_per_env_step"]) == ("none", 3000, 0.03)
 
 
 def test_her_is_sac_plus_the_relabelling_and_its_discount_at_every_budget():

@@ -35,3 +35,10 @@ budgets:
     learning_rate: 0.00003
     tau: 0.001
     random_primitives: 1000
+  credibility:                 # issue 32's check that it learns (reports/credibility/PLAN.md, 3): from scratch, MAPLE's
+    # own warm-up and update ratio (scripts/train.py: 0.33 updates a primitive, ~0.03 a low-level step)
+    hidden: [256, 256]
+    batch_size: 256
+    random_primitives: 3000
+    updates_per_env_step: 0.03
+    offline_logs: none

@@ -58,3 +58,13 @@ budgets:
     diffusion_blocks: 3
     diffusion_steps: 5000
     sample_steps: 32
+  credibility:                   # issue 32's check that it learns (reports/credibility/PLAN.md, 3): sac's credibility
+    # section (256x256, batch 128, lr 5e-4, 3,300 random steps, updates every 5 env steps) at 5x its
+    # update-to-data ratio (2 a step; SynthER's own 20 is ~7 h a run here), medium's diffusion sizes
+    gradient_steps: 10
+    retrain_every: 10000
+    synthetic_size: 50000
+    diffusion_width: 256
+    diffusion_blocks: 3
+    diffusion_steps: 5000
+    sample_steps: 32
