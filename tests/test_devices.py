@@ -125,3 +125,19 @@ def test_outcome_table_shows_the_device():
     console.print(outcomes_table([JobOutcome("smoke/toy_reach/bc/default/seed0", "done", device="cuda", launcher="local")], width=160))
     text = console.export_text()
     assert "device" in text and "cuda" in text
+
+
+def test_a_segment_names_the_cpu_and_a_resume_on_another_instruction_set_warns():
+    """Each segment records the CPU model and torch's CPU dispatch level: two CPUs whose kernels
+    differ give records that differ in the last digits, so a resume across them is noted (not
+    refused: same device kind) and a resume on the same CPU notes nothing."""
+    from harness.records.device_segments import check_resume, new_segment
+
+    segment = new_segment("cpu", True, 1, "cpu", "default")
+    assert segment["cpu_capability"] == torch.backends.cpu.get_cpu_capability() and segment["cpu"]
+    assert check_resume("r", [dict(segment)], segment, allow=False) == []
+    other = dict(segment, cpu_capability="AVX2" if segment["cpu_capability"] != "AVX2" else "AVX512")
+    notes = check_resume("r", [other], segment, allow=False)
+    assert len(notes) == 1 and notes[0].startswith("warning: cpu_capability was") and "records may differ" in notes[0]
+    old = {k: v for k, v in segment.items() if k not in ("cpu", "cpu_capability")}  # recorded before the fields existed
+    assert check_resume("r", [old], segment, allow=False) == []

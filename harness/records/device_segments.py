@@ -1,19 +1,23 @@
 """The device a run was recorded on, per segment (the first start and every resume).
 
 status.json's `segments` list has one entry per process that ran the run: when it started,
-the host, the device (`cpu` / `cuda`, and the GPU's name), determinism, torch threads and the
-simulator backends. A resume whose device or sim backend differs from the last segment's would
+the host, the device (`cpu` / `cuda`, and the GPU's name), the CPU's model and the instruction
+set torch dispatches its CPU kernels to (`cpu_capability`: AVX512, AVX2, ...), determinism,
+torch threads and the simulator backends. A resume whose device or sim backend differs from the last segment's would
 mix two devices' numerics in one run's records (a Slurm requeue on a CPU node, `--device auto`
 rerun where no GPU is free): it is refused with one line (exit 2) unless
 `--allow-device-change`, and then the change is written to log.txt and kept in `segments`.
-A change of determinism or torch threads only warns in log.txt (same device, possibly
-different floating-point results).
+A change of determinism, torch threads or CPU instruction set only warns in log.txt (same
+device, possibly different floating-point results: two CPUs whose torch kernels differ give
+losses that differ in the last digits, which a long training run amplifies; README,
+"What is guaranteed per device").
 
 Runs recorded before segments existed count config.json's `device` as their one segment.
 """
 
 from __future__ import annotations
 
+import platform
 import socket
 from datetime import UTC, datetime
 from typing import Any
@@ -24,7 +28,7 @@ from harness.errors import UserError
 from harness.records.store import RunFolder
 
 REFUSED_KEYS = ("device", "sim_backend")  # a change here is refused without --allow-device-change
-WARNED_KEYS = ("deterministic", "torch_threads", "render_backend")
+WARNED_KEYS = ("deterministic", "torch_threads", "cpu_capability", "render_backend")
 
 
 def new_segment(device: str, deterministic: bool, torch_threads: int, sim_backend: str, render_backend: str) -> dict[str, Any]:
@@ -33,6 +37,8 @@ def new_segment(device: str, deterministic: bool, torch_threads: int, sim_backen
         "at": datetime.now(UTC).isoformat(timespec="seconds"),
         "host": socket.gethostname(),
         "device": device,
+        "cpu": cpu_model(),
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(),
         "deterministic": bool(deterministic),
         "torch_threads": int(torch_threads),
         "sim_backend": sim_backend,
@@ -41,6 +47,18 @@ def new_segment(device: str, deterministic: bool, torch_threads: int, sim_backen
     if device == "cuda":
         segment["gpu"] = torch.cuda.get_device_name()
     return segment
+
+
+def cpu_model() -> str:
+    """The CPU's model name (/proc/cpuinfo on Linux, else what the platform reports)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
+            for line in cpuinfo:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def recorded_segments(folder: RunFolder) -> list[dict[str, Any]]:
