@@ -144,6 +144,10 @@ class DoorOpenTask(RobosuiteTask):
     stage_names = stages.DOOR_OPEN_STAGES
     stage_fn = staticmethod(stages.door_open_stage)
     default_horizon = 200
+    # medium's 100 logs put DT at 1.00 at step 0; no log count, mix, update count or horizon tried
+    # puts it inside the band (a DT clones the door's one motion or not at all); 10 logs come closest:
+    # 0.63 over 3 seeds, above the band's 0.6 (tasks/README.md, "Calibration")
+    budget_overrides = {"medium": {"dataset_episodes": 10}}
 
     def make_expert(self) -> ExpertPolicy:
         from tasks.robosuite.experts.door_open import DoorOpenExpert
