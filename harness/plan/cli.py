@@ -68,10 +68,11 @@ def plan_command(
     check_arguments(methods, tasks, budget, effect, workers, seeds)
     profile = get_budget(budget)
     sources = list(records) if records else default_sources()
-    protocols = {task: get_budget(budget, get_task(task)).to_dict() for task in tasks}  # the profile as each task calibrates it
+    calibrated = {task: get_budget(budget, get_task(task)) for task in tasks}  # the profile as each task calibrates it
+    protocols = {task: b.to_dict() for task, b in calibrated.items()}
     found = arm_records(sources, budget, methods, tasks, protocols)
     arms = {key: arm(*key, found[key], budget) for key in found}
-    horizons = {task: get_budget(budget, get_task(task)).horizon_for(task, get_task(task).default_horizon) for task in tasks}
+    horizons = {task: b.horizon_for(task, get_task(task).default_horizon) for task, b in calibrated.items()}
     profiles = borrow_missing({key: run_profile(found[key].profile_runs) for key in found}, horizons)
     baseline = methods[0]
     comparisons = [Comparison(t, m, baseline, arms[(m, t)].model, arms[(baseline, t)].model) for t in tasks for m in methods[1:]]

@@ -57,6 +57,11 @@ def _mean(profiles: list[RunProfile], borrowed: str) -> RunProfile:
     )
 
 
+def _rescaled(q: RunProfile, from_horizon: int, to_horizon: int) -> RunProfile:
+    """`q` with its evaluation seconds an episode scaled from one task's horizon to another's."""
+    return RunProfile(q.offline_s, q.online_s, q.eval_s_per_episode * to_horizon / from_horizon, q.runs)
+
+
 def borrow_missing(profiles: dict[tuple[str, str], RunProfile | None], horizons: dict[str, int]) -> dict[tuple[str, str], RunProfile | None]:
     """Every (method, task) arm's profile: its own, else borrowed (module docstring), else None."""
     own = {key: p for key, p in profiles.items() if p is not None}
@@ -68,13 +73,13 @@ def borrow_missing(profiles: dict[tuple[str, str], RunProfile | None], horizons:
         same_method = sorted((t, q) for (m, t), q in own.items() if m == method)
         same_task = sorted((m, q) for (m, t), q in own.items() if t == task)
         if same_method:
-            scaled = [RunProfile(q.offline_s, q.online_s, q.eval_s_per_episode * horizons[task] / horizons[t], q.runs) for t, q in same_method]
+            scaled = [_rescaled(q, horizons[t], horizons[task]) for t, q in same_method]
             where = ", ".join(f"{t} (horizon {horizons[t]})" for t, _ in same_method)
             filled[(method, task)] = _mean(scaled, f"{method} on {where}, evaluation scaled to horizon {horizons[task]}")
         elif same_task:
             filled[(method, task)] = _mean([q for _, q in same_task], f"the mean of {', '.join(m for m, _ in same_task)} on {task}")
         elif own:
-            scaled = [RunProfile(q.offline_s, q.online_s, q.eval_s_per_episode * horizons[task] / horizons[t], q.runs) for (m, t), q in sorted(own.items())]
+            scaled = [_rescaled(q, horizons[t], horizons[task]) for (m, t), q in sorted(own.items())]
             filled[(method, task)] = _mean(scaled, f"the mean of every arm with a profile, evaluation scaled to horizon {horizons[task]}")
         else:
             filled[(method, task)] = None

@@ -215,11 +215,12 @@ def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpoint
 
         def __init__(self) -> None:
             super().__init__()
-            self.episode_return = 0.0
-            self.episode_success = False
             self.last_step_done = False
-            self.episode_step = 0
-            self.q_start, self.discounted_return = math.nan, 0.0
+            self._new_episode()
+
+        def _new_episode(self) -> None:
+            self.episode_return, self.episode_success = 0.0, False
+            self.episode_step, self.q_start, self.discounted_return = 0, math.nan, 0.0
 
         def _on_rollout_start(self) -> None:
             # the previous rollout's transitions are stored and its gradient steps done
@@ -239,8 +240,7 @@ def make_callback(ctx: TrainContext, policy: SB3Policy, checkpointer: Checkpoint
             self.episode_success |= bool(info["success"])
             if done or ctx.online_steps_left == 0:
                 ctx.log_train(phase="online", updates=int(self.model._n_updates), **last_losses(self.model), episode_return=self.episode_return, episode_success=float(self.episode_success), q_start=self.q_start, discounted_return=self.discounted_return)
-                self.episode_return, self.episode_success = 0.0, False
-                self.episode_step, self.q_start, self.discounted_return = 0, math.nan, 0.0
+                self._new_episode()
                 ctx.evaluate_if_due(policy)
             self.last_step_done = done
             return ctx.online_steps_left > 0
