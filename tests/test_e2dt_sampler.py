@@ -239,3 +239,21 @@ def test_uniform_diagnostics_rows_use_k_uniform_windows_of_a_uniform_pool():
     assert [r["update"] for r in rows] == [0, 5, 10]
     assert tuple(rows[0]) == SELECTION_COLUMNS and rows[0]["sampler"] == "uniform" and rows[0]["k"] == 4
     assert rows[0]["q_mean_Y"] == "" and rows[0]["log_det_L"] == ""
+
+
+def test_dt_selecting_during_pretraining_draws_what_the_default_pretraining_draws():
+    """dt's own sampler is the pretraining sampler's uniform draw on another stream, so
+    `select_during_pretraining` changes dt's random draws and not their distribution (why issue
+    33 item 7 pairs e2dt's variant with dt's default runs instead of running dt's variant)."""
+    from methods.dt.sampling.sampler_api import ExperienceSampler
+    from methods.dt.sampling.method_table import METHOD_CLASSES
+
+    cfg = _cfg("dt")
+    buffer, learner = _setup(cfg)
+    assert METHOD_CLASSES["dt"].pretraining_sampler_cls is ExperienceSampler
+    own = UniformSampler(cfg, seed=3, n_stages=N_STAGES)
+    default = ExperienceSampler(cfg, seed=3, n_stages=N_STAGES, stream="sampler/uniform")
+    for update in range(20):
+        a, b = own.sample(buffer, learner, 10, update), default.sample(buffer, learner, 10, update)
+        np.testing.assert_array_equal(a.ids, b.ids)
+        np.testing.assert_array_equal(a.weights, b.weights)
