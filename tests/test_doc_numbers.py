@@ -12,7 +12,9 @@ calibration table's bootstrap CIs are left out: no committed file holds them):
   and reports/online records;
 - methods/README.md, "synther vs sac at `medium`" against reports/baselines/records;
 - reports/reference/README.md, "What is done, what is left" (v2's ledger) against the finished
-  runs in reports/reference/records.
+  runs in reports/reference/records;
+- reports/online/README.md, "Made again" (selection during pretraining) against
+  reports/online/records and v2's default runs of the same seeds.
 
 Reading only markdown, CSV and JSON, it runs in about 2 s (1.7 s for the first 4 tests, 2026-12-21).
 """
@@ -198,3 +200,28 @@ def test_reference_v2_ledger_lists_the_finished_runs():
             if seeds:
                 listed[(row[0], method, json.dumps(overrides, sort_keys=True))] = seeds
     assert listed == finished
+
+
+def test_online_readme_selection_during_pretraining_table_matches_its_records():
+    """reports/online/README.md, "Made again": e2dt with select_during_pretraining (v2's protocol)
+    beside v2's default dt and e2dt runs of the same seed; "—" where that run is not recorded."""
+    selected = REPO / "reports/online/records/medium/nut_assembly/e2dt/set-79a5037f8c"
+    reference = REPO / "reports/reference/records/medium/nut_assembly"
+    rows = _table("reports/online/README.md", "| seed | success_once at 0 / 3,000 / 6,000 env steps (20 / 20 / 100 episodes)")
+    assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in selected.glob("seed*"))
+    for seed, success, returns, stage, gain, defaults, wall in rows:
+        run = selected / f"seed{seed}"
+        evals = _evals(run)
+        assert [int(r["episodes"]) for r in evals] == [20, 20, 100]
+        _assert_printed(_numbers(success), [float(r["success_once"]) for r in evals], f"seed {seed} success")
+        _assert_printed(_numbers(returns), [float(r["return"]) for r in evals], f"seed {seed} return")
+        _assert_printed(_numbers(stage), [float(r["max_stage"]) for r in evals], f"seed {seed} stage")
+        _assert_printed(_numbers(gain), [float(evals[-1]["success_once"]) - float(evals[0]["success_once"])], f"seed {seed} gain")
+        _assert_printed(_numbers(wall)[:1], [_summary(run)["wall_s"] / 60], f"seed {seed} wall")
+        for method, cell in zip(("dt", "e2dt"), defaults.split(" / "), strict=True):
+            default = reference / method / "default" / f"seed{seed}"
+            if cell == "—":
+                assert not (default / "summary.json").exists(), f"seed {seed}: {method}'s v2 run is recorded; put it in the table"
+                continue
+            ends = _evals(default)
+            _assert_printed(_numbers(cell), [float(ends[0]["success_once"]), float(ends[-1]["success_once"])], f"seed {seed} v2 {method}")
