@@ -14,7 +14,8 @@ calibration table's bootstrap CIs are left out: no committed file holds them):
 - reports/reference/README.md, "What is done, what is left" (v2's ledger) against the finished
   runs in reports/reference/records;
 - reports/online/README.md, "Made again" (selection during pretraining) against
-  reports/online/records and v2's default runs of the same seeds.
+  reports/online/records and v2's default runs of the same seeds, and its `medium_long` table
+  against reports/online/records.
 
 Reading only markdown, CSV and JSON, it runs in about 2 s (1.7 s for the first 4 tests, 2026-12-21).
 """
@@ -225,3 +226,29 @@ def test_online_readme_selection_during_pretraining_table_matches_its_records():
                 continue
             ends = _evals(default)
             _assert_printed(_numbers(cell), [float(ends[0]["success_once"]), float(ends[-1]["success_once"])], f"seed {seed} v2 {method}")
+
+
+def _online_rows(run: Path) -> list[dict]:
+    with (run / "train.csv").open() as f:
+        return [r for r in csv.DictReader(f) if r["phase"] == "online" and r["episode_return"] not in ("", "nan")]
+
+
+def test_online_readme_medium_long_table_matches_its_records():
+    """reports/online/README.md, "A three times longer online phase": each seed's evaluations,
+    first rollouts against the step-0 evaluation, rollout successes, mean online batch share, wall."""
+    records = REPO / "reports/online/records/medium_long/nut_assembly/dt/default"
+    rows = _table("reports/online/README.md", "| seed | eval success_once at 0 / 6,000 / 12,000 / 18,000 env steps")
+    assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in records.glob("seed*"))
+    for seed, success, returns, stage, first, successes, share, wall in rows:
+        run = records / f"seed{seed}"
+        evals, episodes = _evals(run), _online_rows(run)
+        where = f"medium_long seed {seed}"
+        _assert_printed(_numbers(success), [float(r["success_once"]) for r in evals], f"{where} success")
+        _assert_printed(_numbers(returns), [float(r["return"]) for r in evals], f"{where} return")
+        _assert_printed(_numbers(stage), [float(r["max_stage"]) for r in evals], f"{where} stage")
+        first5 = sum(float(r["episode_return"]) for r in episodes[:5]) / 5
+        step0 = float(evals[0]["return"])
+        _assert_printed(_numbers(first), [first5, step0, first5 / step0], f"{where} first rollouts")
+        _assert_printed(_numbers(successes), [sum(float(r["episode_success"]) > 0 for r in episodes), len(episodes)], f"{where} rollout successes")
+        _assert_printed(_numbers(share), [100 * sum(float(r["online_batch_share"]) for r in episodes) / len(episodes)], f"{where} online share")
+        _assert_printed(_numbers(wall)[:1], [_summary(run)["wall_s"] / 60], f"{where} wall")
