@@ -22,6 +22,7 @@ from rich.progress import Progress
 from harness.console.progress import progress_bar
 from harness.dataset import OfflineDataset
 from harness.errors import UserError
+from harness.interrupts import interrupt_behind
 from harness.jobs import check_task_views
 from harness.logs.cache import LogsSpec, default_data_dir, load_or_make_logs, load_user_logs
 from harness.method_api import TaskInfo, TrainContext
@@ -360,7 +361,8 @@ def _train_or_record_failure(method_cls: type, ctx: TrainContext) -> None:
         if missing:
             raise RuntimeError(f"method {method!r} ended with {missing} of {len(budget.eval_points())} evaluations not run")
     except BaseException as exc:
-        reason = f"{type(exc).__name__}: {exc}"
+        stop = interrupt_behind(exc)  # a stop signal that compiled code wrapped is still a stop
+        reason = f"{type(stop or exc).__name__}: {stop or exc}"
         ctx.log("failed: " + reason + "\n" + traceback.format_exc())
         ctx.folder.mark_failed(reason)
         ctx.close()

@@ -78,3 +78,46 @@ def test_ctrl_c_stops_workers_and_leaves_runs_resumable(results_dir, data_dir):
         assert outcomes[spec.run_id]["state"] == "interrupted"
         assert "resumes from its last checkpoint" in outcomes[spec.run_id]["reason"]
     assert outcomes[specs[2].run_id]["state"] in ("not started", "interrupted")
+
+
+COMPILED_STEP = """
+import json, sys
+import tests.toy_task
+from harness.launch import LaunchInterrupted, launch_jobs
+from harness.protocol.spec import RunSpec
+
+specs = [RunSpec("bc", "toy_reach_compiled", s, "smoke") for s in range(int(sys.argv[3]))]
+try:
+    outcomes = launch_jobs(specs, "local", 2, sys.argv[1], sys.argv[2], "cpu", imports=["tests.toy_task"], show_progress=False)
+except LaunchInterrupted as stop:
+    print(json.dumps([o.to_dict() for o in stop.outcomes]))
+    sys.exit(130)
+print(json.dumps([o.to_dict() for o in outcomes]))
+"""
+
+
+@pytest.mark.parametrize(("jobs", "stop"), [(1, signal.SIGTERM), (2, signal.SIGINT)], ids=["one-job-sigterm", "pool-ctrl-c"])
+def test_a_stop_that_compiled_code_wraps_is_an_interruption_not_a_failure(results_dir, data_dir, tmp_path, jobs, stop):
+    """numba turns a KeyboardInterrupt raised inside its code into a SystemError; the launch must
+    still stop with 130 and leave resumable runs, not count a failure and go on."""
+    marks = tmp_path / "in_step"
+    marks.mkdir()
+    env = dict(os.environ, TOY_IN_STEP_DIR=str(marks), PYTHONPATH=str(REPO))
+    proc = subprocess.Popen([sys.executable, "-c", COMPILED_STEP, str(results_dir), str(data_dir), str(jobs)], cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    store = RunStore(results_dir)
+    specs = [RunSpec("bc", "toy_reach_compiled", s, "smoke") for s in range(jobs)]
+    deadline = time.monotonic() + 90
+    while len(list(marks.iterdir())) < jobs:  # every job is inside a training step
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "runs did not reach a training step in time"
+        time.sleep(0.05)
+    time.sleep(0.1)
+    proc.send_signal(stop)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    outcomes = json.loads(out.strip().splitlines()[-1])
+    assert [o["state"] for o in outcomes] == ["interrupted"] * jobs
+    for spec in specs:
+        folder = store.folder(spec)
+        assert folder.state() == PARTIAL
+        assert "Interrupt" in folder.status()["reason"] and "SystemError" not in folder.status()["reason"]

@@ -170,3 +170,33 @@ class ToyReachFaultyTask(ToyReachTask):
 
     def make_env(self, horizon: int, **options) -> gym.Env:
         return PointReachFaultyEnv(horizon)
+
+
+class PointReachCompiledStepEnv(PointReachEnv):
+    """The toy env with a training step that behaves like a numba function under a stop signal:
+    a KeyboardInterrupt raised while it runs comes out as a SystemError caused by it. A training
+    step (reset seeds as in PointReachFaultyEnv) takes 0.5 s, so that a signal lands inside it,
+    and marks $TOY_IN_STEP_DIR/<pid> when it starts."""
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self.training = seed is not None and 1_000_000 <= seed < 10_000_000
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action):
+        if self.training:
+            marks = os.environ.get("TOY_IN_STEP_DIR")
+            if marks:
+                open(os.path.join(marks, str(os.getpid())), "w").close()
+            try:
+                time.sleep(0.5)  # the "compiled" part
+            except KeyboardInterrupt as stop:
+                raise SystemError("CPUDispatcher(<function step>) returned a result with an exception set") from stop
+        return super().step(action)
+
+
+@register_task("toy_reach_compiled")
+class ToyReachCompiledTask(ToyReachTask):
+    name = "toy_reach_compiled"
+
+    def make_env(self, horizon: int, **options) -> gym.Env:
+        return PointReachCompiledStepEnv(horizon)

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.errors import UserError
+from harness.interrupts import interrupt_behind
 from harness.launch.outcomes import DONE_NOW, FAILED, INTERRUPTED, NOT_STARTED, SKIPPED, JobOutcome, outcome_from_folder
 from harness.plugins import check_job_imports, import_modules
 from harness.protocol.spec import RunSpec
@@ -223,6 +224,11 @@ def run_job(job: JobFile, launcher: str = "", show_progress: bool = False, apply
             return JobOutcome(spec.run_id, SKIPPED, "being run by another process right now", launcher=launcher, host=host, pid=os.getpid())
         return JobOutcome(spec.run_id, FAILED, str(exc), launcher=launcher, host=host, pid=os.getpid())
     except Exception as exc:  # noqa: BLE001 - a failing job must not stop the others
+        stop = interrupt_behind(exc)
+        if isinstance(stop, JobInterrupted):
+            return outcome_from_folder(spec, job.results, launcher, f"interrupted ({stop})")
+        if stop is not None:
+            raise stop from None  # Ctrl-C in a one-job launch: the launcher stops, as for any Ctrl-C
         return JobOutcome(spec.run_id, FAILED, f"{type(exc).__name__}: {exc}", launcher=launcher, host=host, pid=os.getpid())
     summary = outcome.summary or {}
     state = DONE_NOW if outcome.state == "done" else SKIPPED
