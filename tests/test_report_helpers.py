@@ -33,16 +33,17 @@ def write_run(
     eval_columns: dict | None = None,
     summary: dict | None = None,
     budget_fields: dict | None = None,
+    horizon: int | None = None,
 ) -> RunFolder:
     """One run record: spec.json, config.json, status.json, eval.csv (success_once = curve at
     `points`; `eval_columns` adds to or replaces columns of every row), selection.csv (rows given),
     summary.json (final_success_once = curve[-1], and `summary`'s keys); config.json's budget is
-    the profile's name and `budget_fields`."""
+    the profile's name and `budget_fields`, and the run's `horizon` when given."""
     spec = RunSpec(method, task, seed, budget, tuple(sorted((overrides or {}).items())))
     folder = RunStore(results).folder(spec)
     folder.path.mkdir(parents=True, exist_ok=True)
     write_json_atomic(folder.spec_file, spec.to_dict())
-    write_json_atomic(folder.config_file, {"config": dict(config or {}), "budget": {"name": budget, **(budget_fields or {})}})
+    write_json_atomic(folder.config_file, {"config": dict(config or {}), "budget": {"name": budget, **(budget_fields or {})}} | ({"horizon": horizon} if horizon is not None else {}))
     folder.write_status(state="running", git_commit=commit, command="harness run (synthetic)")
     evals = CsvLog(folder.csv("eval"))
     for steps, success in zip(points, curve, strict=True):

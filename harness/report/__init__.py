@@ -19,6 +19,7 @@ Modules, one idea each:
     online_phase.py      the DT family's online phase: exploration gap, online batch share, rollout vs eval return
     sensitivity.py       success vs k/N, eta, H, K from sweep runs; Optuna importances
     choice_usage.py      per-evaluation usage of named discrete choices (MAPLE's primitives)
+    reference_curves.py  `--reference-curves`: published learning curves beside a method's runs, first success judged
     index_page.py        reports/index.md
     build.py             builds every output in memory, then writes them; results.csv
     cli.py               `report_command`, the Typer command (registered in harness/cli.py)

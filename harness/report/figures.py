@@ -292,3 +292,51 @@ def sensitivity(title: str, panels: Sequence[tuple[str, list[tuple[float, Estima
             ax.set_visible(False)
         fig.suptitle(title)
         return render(fig)
+
+
+def reference_curve(
+    title: str,
+    reference_label: str,
+    method: str,
+    seeds: Sequence[tuple[int, np.ndarray, np.ndarray, np.ndarray]],
+    band: tuple[np.ndarray, np.ndarray, np.ndarray],
+    reference_firsts: Sequence[int],
+) -> tuple[bytes, bytes]:
+    """Two panels over online env steps: evaluation return per step (each seed a line, the
+    reference's lowest–highest over its seeds a grey band) and success (%, each seed a line; the
+    reference seeds' first successes as dotted verticals). `seeds`: (seed, env steps, return per
+    step, success %); `band`: (env steps, lowest, highest) return per step."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    markers = "osD^v<>p*h"
+    colour = method_colour(method)
+    with _style():
+        fig = Figure(figsize=(9.2, 3.9), layout="constrained")
+        ret, succ = fig.subplots(1, 2)
+        steps, low, high = band
+        ret.fill_between(steps, low, high, color="0.75", alpha=0.6, linewidth=0)
+        ret.plot(steps, low, color="0.55", linewidth=0.8)
+        ret.plot(steps, high, color="0.55", linewidth=0.8)
+        for first in reference_firsts:
+            succ.axvline(first, color="0.45", linestyle=":", linewidth=1.0)
+        for i, (seed, env_steps, per_step, success) in enumerate(seeds):
+            marker = markers[i % len(markers)]
+            ret.plot(env_steps, per_step, "-" + marker, color=colour, linewidth=1.5, markersize=4, label=f"seed {seed}")
+            succ.plot(env_steps, success, "-" + marker, color=colour, linewidth=1.5, markersize=4)
+        ret.set_ylabel("evaluation return per step")
+        succ.set_ylabel("success rate (%)")
+        succ.set_ylim(-3, 103)
+        for ax in (ret, succ):
+            ax.set_xlabel("online env steps")
+            ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+            ax.grid(True, alpha=0.3)
+            ax.spines[["top", "right"]].set_visible(False)
+        fig.suptitle(title)
+        handles = [
+            *[Line2D([], [], color=colour, marker=markers[i % len(markers)], markersize=4, label=f"{method_label(method)}, seed {seed}") for i, (seed, *_) in enumerate(seeds)],
+            Patch(facecolor="0.75", edgecolor="0.55", label=f"{reference_label}: range over its seeds"),
+            Line2D([], [], color="0.45", linestyle=":", label="its seeds' first successes"),
+        ]
+        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 3), frameon=False)
+        return render(fig)

@@ -26,6 +26,7 @@ class ReportOptions:
     expected_seeds: int = 5
     reps: int = DEFAULT_REPS
     paper_values: Path | None = None
+    reference_curves: Path | None = None  # published learning curves to draw beside ours (reference_curves.py)
     variants: bool = False  # every --set variant as a row of its own (method[key=value]) in the main tables
 
 

@@ -46,7 +46,7 @@ from harness.records.store import DONE, RunFolder, RunStore
 from harness.report.protocol_check import check_one_protocol_per_task
 
 FINAL_COLUMNS = ["final_episodes", "final_return", "final_max_stage"]  # eval.csv's last row: episodes, return, max_stage (NaN where it has no such column)
-RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants", *FINAL_COLUMNS]
+RUN_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "overrides", "git_commit", "final_success", "redundancy", "diversity", "selection_rows", "variants", "horizon", *FINAL_COLUMNS]
 EVAL_COLUMNS = ["run_id", "budget", "task", "method", "variant", "seed", "env_steps", "success_once", "return"]
 ONLINE_OPTIONAL = ("online_batch_share", "rollout_target", "eval_target", "g_star")  # DT-family columns, absent from older records
 ONLINE_VALUES = ["env_steps", "episode_return", "episode_success", *ONLINE_OPTIONAL]
@@ -151,6 +151,7 @@ def _load_one(folder: RunFolder, selection: pd.DataFrame) -> tuple[dict[str, Any
         "redundancy": redundancy,
         "diversity": diversity,
         "selection_rows": rows,
+        "horizon": float(recorded["horizon"]) if isinstance(recorded.get("horizon"), int | float) and not isinstance(recorded.get("horizon"), bool) else np.nan,
         "variants": json.dumps({str(k): float(v["success_once"]) for k, v in (summary.get("variants") or {}).items() if isinstance(v, dict) and "success_once" in v}, sort_keys=True),
     }
     eval_path = folder.csv("eval")
