@@ -252,3 +252,32 @@ def test_online_readme_medium_long_table_matches_its_records():
         _assert_printed(_numbers(successes), [sum(float(r["episode_success"]) > 0 for r in episodes), len(episodes)], f"{where} rollout successes")
         _assert_printed(_numbers(share), [100 * sum(float(r["online_batch_share"]) for r in episodes) / len(episodes)], f"{where} online share")
         _assert_printed(_numbers(wall)[:1], [_summary(run)["wall_s"] / 60], f"{where} wall")
+
+
+def test_online_readme_arm_noise_table_matches_its_records():
+    """reports/online/README.md, "Arm-only rollout noise": each seed's evaluations, first rollouts
+    against the step-0 evaluation, rollout successes, gain, and v2's deterministic dt of the seed
+    ("—" where that run is not recorded)."""
+    noisy = REPO / "reports/online/records/medium/nut_assembly/dt/set-a47b2ec284"
+    reference = REPO / "reports/reference/records/medium/nut_assembly/dt/default"
+    rows = _table("reports/online/README.md", "| seed | σ 0.05 on the arm: success_once at 0 / 3,000 / 6,000")
+    assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in noisy.glob("seed*"))
+    for seed, success, returns, first, successes, gain, deterministic, wall in rows:
+        run = noisy / f"seed{seed}"
+        evals, episodes = _evals(run), _online_rows(run)
+        where = f"arm noise seed {seed}"
+        assert [int(r["episodes"]) for r in evals] == [20, 20, 100]
+        _assert_printed(_numbers(success), [float(r["success_once"]) for r in evals], f"{where} success")
+        _assert_printed(_numbers(returns), [float(r["return"]) for r in evals], f"{where} return")
+        first5 = sum(float(r["episode_return"]) for r in episodes[:5]) / 5
+        _assert_printed(_numbers(first), [first5 / float(evals[0]["return"])], f"{where} first rollouts")
+        _assert_printed(_numbers(successes), [sum(float(r["episode_success"]) > 0 for r in episodes), len(episodes)], f"{where} rollout successes")
+        _assert_printed(_numbers(gain), [float(evals[-1]["success_once"]) - float(evals[0]["success_once"])], f"{where} gain")
+        _assert_printed(_numbers(wall)[:1], [_summary(run)["wall_s"] / 60], f"{where} wall")
+        default = reference / f"seed{seed}"
+        if deterministic == "—":
+            assert not (default / "summary.json").exists(), f"seed {seed}: v2's dt run is recorded; put it in the table"
+            continue
+        ends = _evals(default)
+        values = [float(r["success_once"]) for r in ends] + [float(ends[-1]["success_once"]) - float(ends[0]["success_once"])]
+        _assert_printed(_numbers(deterministic), values, f"seed {seed} v2 dt")

@@ -248,8 +248,12 @@ def test_homing_is_a_checked_straight_approach_and_leaving_the_box_stops_it(tmp_
                 environment.step(np.array([-1, -1, 1, 0, 0, 0, -1.0]))
             sent = len(fake.sent_coords)
             threading.Thread(target=lambda: (_when(lambda: len(fake.sent_coords) > sent + 2), fake.set_coords([190.0, 0.0, 403.5, -180.0, 0.0, -45.0])), daemon=True).start()
-            with pytest.raises(ArmStopped, match="workspace breach: measured z = 403.5"):
+            with pytest.raises(ArmStopped, match="workspace breach: measured z = ") as stopped:
                 environment.reset(seed=1)  # the joint-interpolated reset reached z = 403.5 mm
+            # measured at 403.5 mm, or a little lower when the next homing step was sent before the
+            # reading (a loaded machine): either way far outside the box's 300 mm + 15 mm tolerance
+            measured = float(re.search(r"measured z = ([\d.]+) mm", str(stopped.value)).group(1))
+            assert 315.0 < measured <= 403.5
             assert fake.commands[-1] == STOP
             sent = len(fake.sent_coords)
             with pytest.raises(UserError, match="stopped for safety"):
