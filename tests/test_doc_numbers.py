@@ -195,7 +195,7 @@ def test_reference_v2_ledger_lists_the_finished_runs():
     assert set(columns) == set(LEDGER_ARMS)
     listed: dict[tuple[str, str, str], set[int]] = {}
     for row in _table("reports/reference/README.md", "| task | dt |"):
-        for arm, cell in zip(columns, row[1:]):
+        for arm, cell in zip(columns, row[1:], strict=False):
             method, overrides = LEDGER_ARMS[arm]
             seeds = {int(n) for n in re.findall(r"\d+", cell)} if cell not in ("", "—") else set()
             if seeds:
@@ -233,6 +233,16 @@ def _online_rows(run: Path) -> list[dict]:
         return [r for r in csv.DictReader(f) if r["phase"] == "online" and r["episode_return"] not in ("", "nan")]
 
 
+def _assert_evals_and_rollouts(run: Path, success: str, returns: str, successes: str, where: str) -> tuple[list[dict], list[dict], float]:
+    """A per-seed row's evaluation success and return cells and its "k of n" rollout successes
+    against the run's records; returns (evals, online episodes, mean return of the first 5)."""
+    evals, episodes = _evals(run), _online_rows(run)
+    _assert_printed(_numbers(success), [float(r["success_once"]) for r in evals], f"{where} success")
+    _assert_printed(_numbers(returns), [float(r["return"]) for r in evals], f"{where} return")
+    _assert_printed(_numbers(successes), [sum(float(r["episode_success"]) > 0 for r in episodes), len(episodes)], f"{where} rollout successes")
+    return evals, episodes, sum(float(r["episode_return"]) for r in episodes[:5]) / 5
+
+
 def test_online_readme_medium_long_table_matches_its_records():
     """reports/online/README.md, "A three times longer online phase": each seed's evaluations,
     first rollouts against the step-0 evaluation, rollout successes, mean online batch share, wall."""
@@ -241,15 +251,11 @@ def test_online_readme_medium_long_table_matches_its_records():
     assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in records.glob("seed*"))
     for seed, success, returns, stage, first, successes, share, wall in rows:
         run = records / f"seed{seed}"
-        evals, episodes = _evals(run), _online_rows(run)
         where = f"medium_long seed {seed}"
-        _assert_printed(_numbers(success), [float(r["success_once"]) for r in evals], f"{where} success")
-        _assert_printed(_numbers(returns), [float(r["return"]) for r in evals], f"{where} return")
+        evals, episodes, first5 = _assert_evals_and_rollouts(run, success, returns, successes, where)
         _assert_printed(_numbers(stage), [float(r["max_stage"]) for r in evals], f"{where} stage")
-        first5 = sum(float(r["episode_return"]) for r in episodes[:5]) / 5
         step0 = float(evals[0]["return"])
         _assert_printed(_numbers(first), [first5, step0, first5 / step0], f"{where} first rollouts")
-        _assert_printed(_numbers(successes), [sum(float(r["episode_success"]) > 0 for r in episodes), len(episodes)], f"{where} rollout successes")
         _assert_printed(_numbers(share), [100 * sum(float(r["online_batch_share"]) for r in episodes) / len(episodes)], f"{where} online share")
         _assert_printed(_numbers(wall)[:1], [_summary(run)["wall_s"] / 60], f"{where} wall")
 
@@ -264,14 +270,10 @@ def test_online_readme_arm_noise_table_matches_its_records():
     assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in noisy.glob("seed*"))
     for seed, success, returns, first, successes, gain, deterministic, wall in rows:
         run = noisy / f"seed{seed}"
-        evals, episodes = _evals(run), _online_rows(run)
         where = f"arm noise seed {seed}"
+        evals, _, first5 = _assert_evals_and_rollouts(run, success, returns, successes, where)
         assert [int(r["episodes"]) for r in evals] == [20, 20, 100]
-        _assert_printed(_numbers(success), [float(r["success_once"]) for r in evals], f"{where} success")
-        _assert_printed(_numbers(returns), [float(r["return"]) for r in evals], f"{where} return")
-        first5 = sum(float(r["episode_return"]) for r in episodes[:5]) / 5
         _assert_printed(_numbers(first), [first5 / float(evals[0]["return"])], f"{where} first rollouts")
-        _assert_printed(_numbers(successes), [sum(float(r["episode_success"]) > 0 for r in episodes), len(episodes)], f"{where} rollout successes")
         _assert_printed(_numbers(gain), [float(evals[-1]["success_once"]) - float(evals[0]["success_once"])], f"{where} gain")
         _assert_printed(_numbers(wall)[:1], [_summary(run)["wall_s"] / 60], f"{where} wall")
         default = reference / f"seed{seed}"
