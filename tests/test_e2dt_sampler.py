@@ -245,8 +245,8 @@ def test_dt_selecting_during_pretraining_draws_what_the_default_pretraining_draw
     """dt's own sampler is the pretraining sampler's uniform draw on another stream, so
     `select_during_pretraining` changes dt's random draws and not their distribution (why issue
     33 item 7 pairs e2dt's variant with dt's default runs instead of running dt's variant)."""
-    from methods.dt.sampling.sampler_api import ExperienceSampler
     from methods.dt.sampling.method_table import METHOD_CLASSES
+    from methods.dt.sampling.sampler_api import ExperienceSampler
 
     cfg = _cfg("dt")
     buffer, learner = _setup(cfg)

@@ -17,8 +17,8 @@ from harness.plan.design import Comparison, cheapest, designs
 from harness.plan.records import arm_records
 from harness.plan.run_cost import RunProfile, borrow_missing, format_duration, makespan, run_profile
 from harness.protocol.budget import get_budget
-from harness.report.power import design_power
 from harness.protocol.spec import RunSpec
+from harness.report.power import design_power
 
 MEDIUM = get_budget("medium")  # evaluations at 0, 3000, 6000 with 20 episodes
 PROTOCOLS = {"nut_assembly": MEDIUM.to_dict()}  # the records here have no config.json: never compared
