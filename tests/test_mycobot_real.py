@@ -53,7 +53,7 @@ def test_limits_clip_streamed_targets_and_the_loop_holds_its_rate(env):
     # 50 Hz: every step returns one 20 ms period after the previous one (tolerances allow for a
     # loaded CI machine: the median period within 3 ms, at most two late ticks)
     periods = np.array(environment.arm.rate.periods)
-    assert periods[0] < 0.02 + 0.01, periods[:3]  # the first period after the reset is one period too (not two)
+    assert periods[0] < 0.02 + 0.015, periods[:3]  # the first period after the reset is one period too, not two (40 ms): below the midway (30.5 ms seen on a loaded machine)
     assert abs(float(np.median(periods)) - 0.02) < 0.003 and environment.arm.rate.overruns <= 2, (np.median(periods), environment.arm.rate.overruns)
     assert (len(actions) - 1) * 0.02 - 0.005 <= elapsed < len(actions) * 0.02 + 0.25  # the first step returns at once
     assert RELEASE_ALL_SERVOS not in fake.commands
