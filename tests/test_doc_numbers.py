@@ -203,13 +203,28 @@ def test_reference_v2_ledger_lists_the_finished_runs():
     assert listed == finished
 
 
+def _seed_rows(path: str, header_start: str, records: Path) -> list[list[str]]:
+    """A per-seed README table's rows, checked to list exactly the seeds recorded under `records`."""
+    rows = _table(path, header_start)
+    assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in records.glob("seed*"))
+    return rows
+
+
+def _recorded_unless_dash(run: Path, cell: str, where: str) -> list[dict] | None:
+    """The evaluations of the run a table cell quotes; None where the cell is "—", which must mean
+    the run is not recorded (a recorded run belongs in the table)."""
+    if cell == "—":
+        assert not (run / "summary.json").exists(), f"{where}: the run is recorded; put it in the table"
+        return None
+    return _evals(run)
+
+
 def test_online_readme_selection_during_pretraining_table_matches_its_records():
     """reports/online/README.md, "Made again": e2dt with select_during_pretraining (v2's protocol)
     beside v2's default dt and e2dt runs of the same seed; "—" where that run is not recorded."""
     selected = REPO / "reports/online/records/medium/nut_assembly/e2dt/set-79a5037f8c"
     reference = REPO / "reports/reference/records/medium/nut_assembly"
-    rows = _table("reports/online/README.md", "| seed | success_once at 0 / 3,000 / 6,000 env steps (20 / 20 / 100 episodes)")
-    assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in selected.glob("seed*"))
+    rows = _seed_rows("reports/online/README.md", "| seed | success_once at 0 / 3,000 / 6,000 env steps (20 / 20 / 100 episodes)", selected)
     for seed, success, returns, stage, gain, defaults, wall in rows:
         run = selected / f"seed{seed}"
         evals = _evals(run)
@@ -220,11 +235,9 @@ def test_online_readme_selection_during_pretraining_table_matches_its_records():
         _assert_printed(_numbers(gain), [float(evals[-1]["success_once"]) - float(evals[0]["success_once"])], f"seed {seed} gain")
         _assert_printed(_numbers(wall)[:1], [_summary(run)["wall_s"] / 60], f"seed {seed} wall")
         for method, cell in zip(("dt", "e2dt"), defaults.split(" / "), strict=True):
-            default = reference / method / "default" / f"seed{seed}"
-            if cell == "—":
-                assert not (default / "summary.json").exists(), f"seed {seed}: {method}'s v2 run is recorded; put it in the table"
+            ends = _recorded_unless_dash(reference / method / "default" / f"seed{seed}", cell, f"seed {seed}, {method}'s v2 run")
+            if ends is None:
                 continue
-            ends = _evals(default)
             _assert_printed(_numbers(cell), [float(ends[0]["success_once"]), float(ends[-1]["success_once"])], f"seed {seed} v2 {method}")
 
 
@@ -247,8 +260,7 @@ def test_online_readme_medium_long_table_matches_its_records():
     """reports/online/README.md, "A three times longer online phase": each seed's evaluations,
     first rollouts against the step-0 evaluation, rollout successes, mean online batch share, wall."""
     records = REPO / "reports/online/records/medium_long/nut_assembly/dt/default"
-    rows = _table("reports/online/README.md", "| seed | eval success_once at 0 / 6,000 / 12,000 / 18,000 env steps")
-    assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in records.glob("seed*"))
+    rows = _seed_rows("reports/online/README.md", "| seed | eval success_once at 0 / 6,000 / 12,000 / 18,000 env steps", records)
     for seed, success, returns, stage, first, successes, share, wall in rows:
         run = records / f"seed{seed}"
         where = f"medium_long seed {seed}"
@@ -266,8 +278,7 @@ def test_online_readme_arm_noise_table_matches_its_records():
     ("—" where that run is not recorded)."""
     noisy = REPO / "reports/online/records/medium/nut_assembly/dt/set-a47b2ec284"
     reference = REPO / "reports/reference/records/medium/nut_assembly/dt/default"
-    rows = _table("reports/online/README.md", "| seed | σ 0.05 on the arm: success_once at 0 / 3,000 / 6,000")
-    assert sorted(int(r[0]) for r in rows) == sorted(int(p.name[4:]) for p in noisy.glob("seed*"))
+    rows = _seed_rows("reports/online/README.md", "| seed | σ 0.05 on the arm: success_once at 0 / 3,000 / 6,000", noisy)
     for seed, success, returns, first, successes, gain, deterministic, wall in rows:
         run = noisy / f"seed{seed}"
         where = f"arm noise seed {seed}"
@@ -276,10 +287,8 @@ def test_online_readme_arm_noise_table_matches_its_records():
         _assert_printed(_numbers(first), [first5 / float(evals[0]["return"])], f"{where} first rollouts")
         _assert_printed(_numbers(gain), [float(evals[-1]["success_once"]) - float(evals[0]["success_once"])], f"{where} gain")
         _assert_printed(_numbers(wall)[:1], [_summary(run)["wall_s"] / 60], f"{where} wall")
-        default = reference / f"seed{seed}"
-        if deterministic == "—":
-            assert not (default / "summary.json").exists(), f"seed {seed}: v2's dt run is recorded; put it in the table"
+        ends = _recorded_unless_dash(reference / f"seed{seed}", deterministic, f"seed {seed}, v2's dt run")
+        if ends is None:
             continue
-        ends = _evals(default)
         values = [float(r["success_once"]) for r in ends] + [float(ends[-1]["success_once"]) - float(ends[0]["success_once"])]
         _assert_printed(_numbers(deterministic), values, f"seed {seed} v2 dt")

@@ -207,8 +207,7 @@ def build_report(opts: ReportOptions) -> Report:
     """Every output file, rendered in memory. Raises UserError on bad options or no runs."""
     check_options(opts)
     paper = load_paper_values(opts.paper_values or default_paper_values_file(opts.out)) if opts.compare_paper else None
-    if opts.reference_curves is not None:
-        load_reference_curves(opts.reference_curves)  # a bad file fails before any record is read
+    curves = load_reference_curves(opts.reference_curves) if opts.reference_curves is not None else []  # a bad file fails before any record is read
     records = filter_records(load_records(opts.results), opts.results, opts.budget, opts.tasks, opts.methods)
     if records.runs.empty:
         raise UserError("no finished runs match --tasks and --methods together")
@@ -225,7 +224,7 @@ def build_report(opts: ReportOptions) -> Report:
     rliable_and_curves(report, main, main_evals, scores, stats, opts)
     online_phase_section(report, main, main_evals, of_main_rows(records.online, main), opts)
     choice_usage_section(report, of_main_rows(records.usage, main))
-    reference_curves_section(report, main, main_evals, opts.reference_curves)
+    reference_curves_section(report, main, main_evals, curves)
     sensitivity_section(report, records, opts)
 
     report.files["results.csv"] = results_csv(report.rows)

@@ -195,11 +195,9 @@ def _table(curve: ReferenceCurve, seeds: list[tuple[int, pd.DataFrame, float]], 
     )
 
 
-def reference_curves_section(report: Report, runs: pd.DataFrame, evals: pd.DataFrame, path: Path | None) -> None:
-    """A table and a figure per curve of `path` whose (task, method) has finished runs."""
-    if path is None:
-        return
-    for curve in load_reference_curves(path):
+def reference_curves_section(report: Report, runs: pd.DataFrame, evals: pd.DataFrame, curves: list[ReferenceCurve]) -> None:
+    """A table and a figure per curve (load_reference_curves) whose (task, method) has finished runs."""
+    for curve in curves:
         seeds = _runs_of(curve, runs, evals)
         if not seeds:
             continue
