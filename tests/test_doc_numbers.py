@@ -292,3 +292,16 @@ def test_online_readme_arm_noise_table_matches_its_records():
             continue
         values = [float(r["success_once"]) for r in ends] + [float(ends[-1]["success_once"]) - float(ends[0]["success_once"])]
         _assert_printed(_numbers(deterministic), values, f"seed {seed} v2 dt")
+
+
+def test_credibility_readme_sac_table_matches_its_records():
+    """reports/credibility/README.md, "SAC on lift": every evaluation of the run (env steps,
+    success_once, return, max stage) and its wall."""
+    run = REPO / "reports/credibility/records/credibility/lift/sac/default/seed0"
+    rows = _table("reports/credibility/README.md", "| env steps | success_once (20 episodes) | return (100 steps) | max stage |")
+    evals = _evals(run)
+    assert [_numbers(r[0])[0] for r in rows] == [f"{int(e['env_steps']):,}" for e in evals]
+    for column, key in ((1, "success_once"), (2, "return"), (3, "max_stage")):
+        _assert_printed([r[column] for r in rows], [float(e[key]) for e in evals], f"credibility sac {key}")
+    assert {int(e["episodes"]) for e in evals} == {20}
+    assert f"wall {round(_summary(run)['wall_s']):,} s" in _flat("reports/credibility/README.md")
