@@ -176,3 +176,44 @@ def test_bad_input_is_one_line_and_exit_2(args, message, capsys, tmp_path):
         main(["plan", *[x for pair in options.items() for x in pair], "--records", str(tmp_path)])
     err = capsys.readouterr().err.strip()
     assert exited.value.code == 2 and err.startswith("error: ") and message in err and "\n" not in err
+
+
+def _timed_run(root, method: str, seed: int, started: str, finished: str, scale: float) -> None:
+    """A finished run as _write_run writes it, its profile PROFILE[method] times `scale`, with its
+    start and end in status.json."""
+    _write_run(root, method, seed, 5)
+    folder = root / RunSpec(method, "nut_assembly", seed, "medium").run_id
+    offline, online, per_episode = (scale * v for v in PROFILE[method])
+    rows = (folder / "eval.csv").read_text().splitlines()
+    body = []
+    for i, row in enumerate(rows[1:]):
+        cells = row.split(",")
+        cells[-2], cells[-1] = str(per_episode * EPISODES), str(offline + (i + 1) * per_episode * EPISODES + i * online / 2)
+        body.append(",".join(cells))
+    (folder / "eval.csv").write_text("\n".join(rows[:1] + body) + "\n")
+    (folder / "summary.json").write_text(json.dumps({"final_success_once": 0.25, "wall_s": offline + online + 3 * per_episode * EPISODES}))
+    (folder / "status.json").write_text(json.dumps({"state": "done", "started_at": started, "finished_at": finished}))
+
+
+def test_the_backtest_predicts_each_run_from_the_runs_finished_before_it_started(tmp_path, capsys):
+    """dt seed 0 (profile x1) ends before seed 1 (x2) starts; seed 2 (x3) starts after both; e2dt
+    seed 0 starts after dt seed 0 ended, before any e2dt run: it borrows dt's."""
+    _timed_run(tmp_path, "dt", 0, "2026-12-21T10:00:00+00:00", "2026-12-21T10:10:00+00:00", 1.0)
+    _timed_run(tmp_path, "dt", 1, "2026-12-21T10:20:00+00:00", "2026-12-21T10:40:00+00:00", 2.0)
+    _timed_run(tmp_path, "dt", 2, "2026-12-21T10:45:00+00:00", "2026-12-21T11:30:00+00:00", 3.0)
+    _timed_run(tmp_path, "e2dt", 0, "2026-12-21T10:15:00+00:00", "2026-12-21T10:50:00+00:00", 1.0)
+    main(["plan", "--method", "dt,e2dt", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--records", str(tmp_path), "--backtest"])
+    out = capsys.readouterr().out.splitlines()
+    rows = out[out.index(next(line for line in out if line.startswith("backtest: "))) + 2 :]
+    wall = {m: sum(PROFILE[m][:2]) + 3 * EPISODES * PROFILE[m][2] for m in PROFILE}  # at scale 1, 20 final episodes
+    expected = [  # (run, predicted, measured, basis): in the order they started
+        ("e2dt on nut_assembly, seed 0", wall["dt"], wall["e2dt"], "1 run(s) borrowed"),
+        ("dt on nut_assembly, seed 1", wall["dt"], 2 * wall["dt"], "1 run(s) of its own"),
+        ("dt on nut_assembly, seed 2", 1.5 * wall["dt"], 3 * wall["dt"], "2 run(s) of its own"),
+    ]
+    assert len(rows) == len(expected) + 1
+    for line, (run, predicted, measured, basis) in zip(rows, expected, strict=False):
+        assert line.startswith(f"  {run}") and line.endswith(f"{measured / predicted:5.2f}  {basis}")
+        assert f"  {format_duration(predicted):>9}  {format_duration(measured):>8}  " in line
+    total_predicted, total_measured = sum(e[1] for e in expected), sum(e[2] for e in expected)
+    assert rows[-1] == f"  total over 3 runs: predicted {format_duration(total_predicted)}, measured {format_duration(total_measured)}, measured / predicted {total_measured / total_predicted:.2f}"

@@ -55,6 +55,7 @@ def plan_command(
     workers: Annotated[int, typer.Option(help="runs at a time (harness run --workers)")] = 2,
     records: Annotated[list[Path] | None, typer.Option(help="results folders to read, in order (repeatable; default: results, then reports/*/records, reference first)")] = None,
     seeds: Annotated[int | None, typer.Option(help="also price this design: that many seeds x the budget's final-evaluation episodes (its power and wall time)")] = None,
+    backtest: Annotated[bool, typer.Option("--backtest", help="also check the wall times against the runs already made: each one's wall predicted from the runs finished before it started, beside its measured wall")] = False,
 ) -> None:
     """Seeds x final-evaluation episodes for 80% power to detect --effect, and the wall time with --workers."""
     from harness.plan.arms import arm
@@ -90,6 +91,11 @@ def plan_command(
         episodes = profile.final_episodes
         given = Design(seeds, episodes, weakest_power(comparisons, effect, seeds, episodes), grid_wall_s(seeds, episodes))
         typer.echo(given_design_line(given, len(methods) * len(tasks), workers, budget))
+    if backtest:
+        from harness.plan.wall_backtest import backtest_lines, wall_backtest
+
+        for line in backtest_lines(wall_backtest(found, calibrated, horizons)):
+            typer.echo(line)
 
 
 def given_design_line(d, arms: int, workers: int, budget: str) -> str:

@@ -46,6 +46,9 @@ class PlanRun:
     offline_s: float  # NaN: no profile
     online_s: float
     eval_s_per_episode: float
+    wall_s: float = math.nan  # summary.json
+    started: str = ""  # status.json: the first start (started_at, or the earliest resumed_at), ISO; "": not recorded
+    finished: str = ""  # status.json finished_at
 
     @property
     def has_profile(self) -> bool:
@@ -74,7 +77,30 @@ def _run(path: Path, source: Path, method: str, task: str, seed: int) -> PlanRun
         offline = float(evals["wall_s"].iloc[0] - evals["eval_wall_s"].iloc[0])
         online = float(summary["wall_s"]) - offline - eval_s
         per_episode = eval_s / float(evals["episodes"].sum())
-    return PlanRun(method, task, seed, source, float(summary.get("final_success_once", last["success_once"])), episodes, offline, online, per_episode)
+    status = _status(path)
+    starts = [t for t in [status.get("started_at")] + list(status.get("resumed_at") or []) if isinstance(t, str)]
+    return PlanRun(
+        method,
+        task,
+        seed,
+        source,
+        float(summary.get("final_success_once", last["success_once"])),
+        episodes,
+        offline,
+        online,
+        per_episode,
+        float(summary.get("wall_s", math.nan)),
+        min(starts, default=""),
+        str(status.get("finished_at") or ""),
+    )
+
+
+def _status(path: Path) -> dict[str, Any]:
+    try:
+        status = json.loads((path / "status.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    return status if isinstance(status, dict) else {}
 
 
 def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], protocols: dict[str, dict[str, Any]]) -> tuple[list[PlanRun], list[tuple[str, str]]]:
