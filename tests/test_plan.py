@@ -217,3 +217,20 @@ def test_the_backtest_predicts_each_run_from_the_runs_finished_before_it_started
         assert f"  {format_duration(predicted):>9}  {format_duration(measured):>8}  " in line
     total_predicted, total_measured = sum(e[1] for e in expected), sum(e[2] for e in expected)
     assert rows[-1] == f"  total over 3 runs: predicted {format_duration(total_predicted)}, measured {format_duration(total_measured)}, measured / predicted {total_measured / total_predicted:.2f}"
+
+
+def test_the_reference_readme_backtest_is_what_the_command_prints_on_its_records(capsys, monkeypatch):
+    """reports/reference/README.md, "Plan against measured": its block is `harness plan --backtest`'s
+    output on reports/reference/records (fails when a run is added there and the block is not)."""
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    monkeypatch.chdir(repo)
+    lines = (repo / "reports/reference/README.md").read_text(encoding="utf-8").splitlines()
+    start = lines.index(next(line for line in lines if line.startswith("    backtest: ")))
+    end = next(i for i in range(start, len(lines)) if lines[i].startswith("      total over "))
+    block = [line[4:] for line in lines[start : end + 1]]
+    tasks = "nut_assembly,block_stack,door_open,pick_place"
+    main(["plan", "--method", "dt,e2dt,e2dt-quality-only,e2dt-diversity-only,relo,her", "--task", tasks, "--budget", "medium", "--effect", "0.15", "--workers", "2", "--records", "reports/reference/records", "--backtest"])
+    out = capsys.readouterr().out.splitlines()
+    assert out[out.index(block[0]) :] == block
