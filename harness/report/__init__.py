@@ -20,6 +20,7 @@ Modules, one idea each:
     sensitivity.py       success vs k/N, eta, H, K from sweep runs; Optuna importances
     choice_usage.py      per-evaluation usage of named discrete choices (MAPLE's primitives)
     reference_curves.py  `--reference-curves`: published learning curves beside a method's runs, first success judged
+    learning_verdicts.py `--learning-verdicts`: a dagger on every label of a baseline not shown to learn, and why
     index_page.py        reports/index.md
     build.py             builds every output in memory, then writes them; results.csv
     cli.py               `report_command`, the Typer command (registered in harness/cli.py)

@@ -40,6 +40,7 @@ from harness.report.layout import (
     task_order,
     variant_row_name,
 )
+from harness.report.learning_verdicts import load_learning_verdicts, marking
 from harness.report.model import Report, ReportOptions, TaskStats, success_scores, variant_scores
 from harness.report.online_phase import online_phase_section
 from harness.report.paper_tables import ablation_table, rows_for, suite_table
@@ -208,6 +209,7 @@ def build_report(opts: ReportOptions) -> Report:
     check_options(opts)
     paper = load_paper_values(opts.paper_values or default_paper_values_file(opts.out)) if opts.compare_paper else None
     curves = load_reference_curves(opts.reference_curves) if opts.reference_curves is not None else []  # a bad file fails before any record is read
+    verdicts = load_learning_verdicts(opts.learning_verdicts)
     records = filter_records(load_records(opts.results), opts.results, opts.budget, opts.tasks, opts.methods)
     if records.runs.empty:
         raise UserError("no finished runs match --tasks and --methods together")
@@ -218,17 +220,17 @@ def build_report(opts: ReportOptions) -> Report:
     scores = success_scores(main)
     stats = TaskStats(scores, opts.reps)
 
-    headline_section(report, main, main_evals, opts)
-    detectable_sections(report, main, opts)
-    paper_tables(report, main, scores, stats, opts, paper)
-    rliable_and_curves(report, main, main_evals, scores, stats, opts)
-    online_phase_section(report, main, main_evals, of_main_rows(records.online, main), opts)
-    choice_usage_section(report, of_main_rows(records.usage, main))
-    reference_curves_section(report, main, main_evals, curves)
-    sensitivity_section(report, records, opts)
-
-    report.files["results.csv"] = results_csv(report.rows)
-    report.files["index.md"] = index_markdown(report, records, opts, budget).encode()
+    with marking(verdicts):  # methods not shown to learn: a dagger on every label, the index says why
+        headline_section(report, main, main_evals, opts)
+        detectable_sections(report, main, opts)
+        paper_tables(report, main, scores, stats, opts, paper)
+        rliable_and_curves(report, main, main_evals, scores, stats, opts)
+        online_phase_section(report, main, main_evals, of_main_rows(records.online, main), opts)
+        choice_usage_section(report, of_main_rows(records.usage, main))
+        reference_curves_section(report, main, main_evals, curves)
+        sensitivity_section(report, records, opts)
+        report.files["results.csv"] = results_csv(report.rows)
+        report.files["index.md"] = index_markdown(report, records, opts, budget).encode()
     return report
 
 

@@ -23,6 +23,7 @@ def report_command(
     variants: Annotated[bool, typer.Option("--variants", help="show every --set variant (e.g. e2dt with --set is_exponent=0.5) as a row of its own in the main tables")] = False,
     paper_values: Annotated[Path | None, typer.Option(help="paper values file (default: <out>/paper_values.yaml, else the checkout's reports/paper_values.yaml)")] = None,
     reference_curves: Annotated[Path | None, typer.Option(help="published learning curves (YAML) to draw beside the runs of their task and method, e.g. reports/credibility/reference_curves.yaml")] = None,
+    learning_verdicts: Annotated[Path | None, typer.Option(help="baselines' credibility verdicts (YAML): a method not shown to learn gets a dagger wherever it is named (default: the checkout's reports/credibility/verdicts.yaml, when it exists)")] = None,
 ) -> None:
     """Regenerate the paper's tables and curves from the finished run records, with rliable statistics."""
     from rich.console import Console
@@ -42,6 +43,7 @@ def report_command(
         reps=reps,
         paper_values=paper_values,
         reference_curves=reference_curves,
+        learning_verdicts=learning_verdicts,
         variants=variants,
     )
     report = write_report(opts)

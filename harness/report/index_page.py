@@ -5,6 +5,7 @@ saying what it shows. Nothing on it depends on the clock or the host."""
 from __future__ import annotations
 
 from harness.report.layout import method_label, method_order, task_order
+from harness.report.learning_verdicts import named_unproven
 from harness.report.model import Report, ReportOptions, format_seeds
 from harness.report.records import Records
 from harness.report.statistics import BOOTSTRAP_SEED
@@ -50,9 +51,15 @@ def _runs_found(records: Records, opts: ReportOptions) -> list[str]:
     return lines
 
 
+def _not_shown_to_learn() -> list[str]:
+    """A bullet per method not shown to learn that the report named (learning_verdicts.py)."""
+    return [f"- **{escape_markdown(method_label(v.method))}: not shown to learn** in this harness: {escape_markdown(v.why)} ({escape_markdown(v.see)})" for v in named_unproven()]
+
+
 def index_markdown(report: Report, records: Records, opts: ReportOptions, budget: str) -> str:
     runs = records.runs
     commits = runs.groupby("git_commit", sort=True).size()
+    runs_found = _runs_found(records, opts)  # before the bullets: every label the page names is counted in them
     filters = []
     if opts.tasks:
         filters.append(f"tasks {', '.join(opts.tasks)}")
@@ -72,10 +79,11 @@ def index_markdown(report: Report, records: Records, opts: ReportOptions, budget
         f"- **seeds**: seeds are the runs; a run's score is its final evaluation's `success_once` rate; {opts.expected_seeds} seeds expected per cell",
         f"- **statistics**: rliable stratified bootstrap, {opts.reps} replicates, NumPy seed {BOOTSTRAP_SEED}, 95% percentile CIs",
         f"- **filters**: {'; '.join(filters) if filters else 'none'}" + ("; paper values beside ours (`--compare-paper`)" if opts.compare_paper else ""),
+        *_not_shown_to_learn(),
         "",
         "## Runs found",
         "",
-        *_runs_found(records, opts),
+        *runs_found,
     ]
     if records.skipped:
         lines += ["", "Skipped records (finished, but unreadable):", ""] + [f"- `{escape_markdown(s)}`" for s in records.skipped]

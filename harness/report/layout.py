@@ -159,14 +159,21 @@ def _variant_suffix(method: str) -> str:
 
 
 def method_label(method: str) -> str:
-    return _METHOD_LABELS.get(base_method(method), (base_method(method), ""))[0] + _variant_suffix(method)
+    """The paper's label (a variant's --set values after it); a dagger on a method not shown to
+    learn (learning_verdicts.py)."""
+    from harness.report.learning_verdicts import mark_of
+
+    base = base_method(method)
+    return _METHOD_LABELS.get(base, (base, ""))[0] + mark_of(base) + _variant_suffix(method)
 
 
 def method_label_tex(method: str) -> str:
+    from harness.report.learning_verdicts import mark_of
     from harness.report.tables import escape_latex
 
-    label = _METHOD_LABELS.get(base_method(method))
-    return (label[1] if label else escape_latex(base_method(method))) + escape_latex(_variant_suffix(method))
+    base = base_method(method)
+    label = _METHOD_LABELS.get(base)
+    return (label[1] if label else escape_latex(base)) + (r"$^\dagger$" if mark_of(base) else "") + escape_latex(_variant_suffix(method))
 
 
 def task_label(task: str) -> str:

@@ -27,6 +27,7 @@ class ReportOptions:
     reps: int = DEFAULT_REPS
     paper_values: Path | None = None
     reference_curves: Path | None = None  # published learning curves to draw beside ours (reference_curves.py)
+    learning_verdicts: Path | None = None  # None: the checkout's reports/credibility/verdicts.yaml, when it exists (learning_verdicts.py)
     variants: bool = False  # every --set variant as a row of its own (method[key=value]) in the main tables
 
 
