@@ -15,6 +15,18 @@ def _register_toy_task():
     import tests.toy_task  # noqa: F401  registers "toy_reach"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _no_committed_learning_verdicts():
+    """Reports built by tests mark no method unless the test gives --learning-verdicts: the
+    committed reports/credibility/verdicts.yaml is for the committed reports (their re-render
+    test names it). Session-wide, so module-scoped report fixtures see it too."""
+    import harness.report.learning_verdicts as verdicts
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(verdicts, "DEFAULT_FILE", verdicts.DEFAULT_FILE.parent / "no-such-verdicts-file.yaml")
+        yield
+
+
 @pytest.fixture
 def results_dir(tmp_path):
     return tmp_path / "results"

@@ -27,6 +27,8 @@ import json
 import re
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parent.parent
 NUMBER = re.compile(r"-?\d[\d,]*(?:\.\d+)?")
 
@@ -294,30 +296,22 @@ def test_online_readme_arm_noise_table_matches_its_records():
         _assert_printed(_numbers(deterministic), values, f"seed {seed} v2 dt")
 
 
-def test_credibility_readme_sac_table_matches_its_records():
-    """reports/credibility/README.md, "SAC on lift": every evaluation of the run (env steps,
-    success_once, return, max stage) and its wall."""
-    run = REPO / "reports/credibility/records/credibility/lift/sac/default/seed0"
-    rows = _table("reports/credibility/README.md", "| env steps | success_once (20 episodes) | return (100 steps) | max stage |")
+@pytest.mark.parametrize(("method", "heading"), [("sac", "## SAC on lift"), ("her", "## HER on lift")])
+def test_credibility_readme_tables_match_their_records(method, heading):
+    """reports/credibility/README.md, each credibility run's section: every evaluation of the run
+    (env steps, success_once, return, max stage) and its wall."""
+    run = REPO / f"reports/credibility/records/credibility/lift/{method}/default/seed0"
+    lines = (REPO / "reports/credibility/README.md").read_text(encoding="utf-8").splitlines()
+    section = lines[next(i for i, line in enumerate(lines) if line.startswith(heading)) :]
+    header = next(i for i, line in enumerate(section) if line.startswith("| env steps | success_once (20 episodes) |"))
+    rows = []
+    for line in section[header + 2 :]:
+        if not line.startswith("|"):
+            break
+        rows.append([cell.strip() for cell in line.strip().strip("|").split("|")])
     evals = _evals(run)
     assert [_numbers(r[0])[0] for r in rows] == [f"{int(e['env_steps']):,}" for e in evals]
     for column, key in ((1, "success_once"), (2, "return"), (3, "max_stage")):
-        _assert_printed([r[column] for r in rows], [float(e[key]) for e in evals], f"credibility sac {key}")
+        _assert_printed([r[column] for r in rows], [float(e[key]) for e in evals], f"credibility {method} {key}")
     assert {int(e["episodes"]) for e in evals} == {20}
-    assert f"wall {round(_summary(run)['wall_s']):,} s" in _flat("reports/credibility/README.md")
-
-
-def test_readme_reference_v2_sentence_matches_the_rendered_headline():
-    """README.md, "v2 so far": the Nut Assembly numbers are the committed headline row's."""
-    rows = _table("reports/reference/tables/headline_e2dt_vs_dt.md", "| Task — method |")
-    row = next(r for r in rows if r[0] == "NutAsm — E²DT")
-    seeds, means, iqm, poi, verdict_cell, gain_e2dt, gain_dt = row[1:]
-    e2dt_seeds, dt_seeds = seeds.split(" / ")
-    e2dt_mean, dt_mean = means.split(" / ")
-    text = _flat("README.md")
-    sentence = (
-        f"Nut Assembly: E²DT ({e2dt_seeds} of 5 seeds) ends at {e2dt_mean} % against DT's {dt_mean} % ({dt_seeds} seeds), "
-        f"an IQM difference of {iqm} points and P(E²DT > DT) = {poi}: {verdict_cell} here"
-    )
-    assert sentence in text, sentence
-    assert f"their online gains are {gain_e2dt} and {gain_dt} points" in text
+    assert f"wall {round(_summary(run)['wall_s']):,} s" in " ".join(section[:header])

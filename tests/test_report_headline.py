@@ -117,7 +117,8 @@ def test_the_committed_reports_rerender_byte_identically(monkeypatch, name):
     assert (folder / "records").is_dir(), f"the {name} report's records are committed under reports/{name}/records"
     assert (folder / "README.md").is_file()
     monkeypatch.chdir(REPO)
-    options = ReportOptions(results=Path(f"reports/{name}/records"), out=Path(f"reports/{name}"), **COMMITTED_REPORTS[name])
+    verdicts = REPO / "reports" / "credibility" / "verdicts.yaml"  # what `harness report` reads by default in the checkout
+    options = ReportOptions(results=Path(f"reports/{name}/records"), out=Path(f"reports/{name}"), learning_verdicts=verdicts, **COMMITTED_REPORTS[name])
     report = build_report(options)
     for relative, data in sorted(report.files.items()):
         assert (folder / relative).read_bytes() == data, f"reports/{name}/{relative} differs from a fresh render"

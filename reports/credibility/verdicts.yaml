@@ -1,0 +1,11 @@
+# The RL baselines' credibility verdicts (issue 32, item 1), read by `harness report` (default
+# --learning-verdicts): a method with shown_to_learn: false carries a dagger wherever a report
+# names it, and the index page gives its `why`. Each verdict is a credibility run's, README.md here.
+- method: sac
+  shown_to_learn: true
+  why: on lift from scratch (credibility budget, seed 0) it learns as rlkit's SAC did to 60,000 env steps, a first lift at 20,000 env steps, then levels off at the reference's lowest seeds
+  see: reports/credibility/README.md
+- method: her
+  shown_to_learn: false
+  why: on lift from scratch (credibility budget, seed 0) no evaluation succeeds in 100,000 env steps; its goal (the cube's height, the same every episode) gives relabelling no signal before a first lift, and three chance lifts were too few
+  see: reports/credibility/README.md
