@@ -315,3 +315,22 @@ def test_credibility_readme_tables_match_their_records(method, heading):
         _assert_printed([r[column] for r in rows], [float(e[key]) for e in evals], f"credibility {method} {key}")
     assert {int(e["episodes"]) for e in evals} == {20}
     assert f"wall {round(_summary(run)['wall_s']):,} s" in " ".join(section[:header])
+
+
+def test_readme_reference_v2_sentence_matches_the_rendered_headline():
+    """README.md, "v2 so far": the Nut Assembly numbers are the committed headline's and
+    detectable-effect rows'."""
+    rows = _table("reports/reference/tables/headline_e2dt_vs_dt.md", "| Task — method |")
+    row = next(r for r in rows if r[0] == "NutAsm — E²DT")
+    seeds, means, iqm, poi, verdict_cell, gain_e2dt, gain_dt = row[1:]
+    e2dt_seeds, dt_seeds = seeds.split(" / ")
+    e2dt_mean, dt_mean = means.split(" / ")
+    text = _flat("README.md")
+    sentence = (
+        f"Nut Assembly: E²DT ({e2dt_seeds} of 5 seeds) ends at {e2dt_mean} % against DT's {dt_mean} % ({dt_seeds} seeds), "
+        f"an IQM difference of {iqm} points and P(E²DT > DT) = {poi}: {verdict_cell} here"
+    )
+    assert sentence in text, sentence
+    assert f"Their online gains are {gain_e2dt} and {gain_dt} points" in text
+    detectable = next(r for r in _table("reports/reference/tables/headline_detectable.md", "| Task — method |") if r[0] == "NutAsm — E²DT")
+    assert f"the records could have detected {detectable[-1]} points at 80 % power" in text

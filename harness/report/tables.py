@@ -206,8 +206,7 @@ def _notes(table: Table) -> list[Note]:
         )
     if table.any_missing():
         notes.append(table.missing_note or Note("—: no finished runs for this cell; nothing is filled in.", "---: no finished runs for this cell; nothing is filled in."))
-    marked = [r.label for r in table.rows if MARK in r.label]
-    if marked:
+    if any(MARK in r.label for r in table.rows):
         text = f"{MARK}: not shown to learn in this harness (its credibility run, reports/credibility/README.md); the index page says why."
         notes.append(Note(text, text.replace(MARK, r"$^\dagger$")))
     if table.paper is not None:
