@@ -83,8 +83,10 @@ def test_two_report_processes_with_different_hash_seeds_write_identical_bytes(re
     from tests.cli_helpers import harness
 
     outs = [tmp_path / f"reports{seed}" for seed in (1, 2)]
+    no_verdicts = tmp_path / "verdicts.yaml"  # as in-process reports here (conftest): no committed learning verdicts
+    no_verdicts.write_text("[]\n")
     for seed, out in zip((1, 2), outs, strict=True):
-        proc = harness("report", "--reps", REPS, "--results", str(results), "--out", str(out), "--compare-paper", env={"PYTHONHASHSEED": str(seed)}, cwd=tmp_path)
+        proc = harness("report", "--reps", REPS, "--results", str(results), "--out", str(out), "--compare-paper", "--learning-verdicts", str(no_verdicts), env={"PYTHONHASHSEED": str(seed)}, cwd=tmp_path)
         assert proc.returncode == 0, proc.stderr + proc.stdout
     first = _digest(outs[0])
     assert len(first) > 10 and _digest(outs[1]) == first
