@@ -30,7 +30,7 @@ from typing import Any
 import pandas as pd
 
 from harness.records.recorded_budget import field_differences
-from harness.records.store import RunStore
+from harness.records.store import RunFolder, RunStore
 
 PLANNED_FIELDS = {"final_eval_episodes"}  # budget fields a run may differ in and still inform the plan
 
@@ -61,7 +61,8 @@ def default_sources(reports: Path = Path("reports")) -> list[Path]:
     return [Path("results")] + sorted(found, key=lambda p: (p != reports / "reference" / "records", str(p)))
 
 
-def _run(path: Path, source: Path, method: str, task: str, seed: int) -> PlanRun | None:
+def _run(folder: RunFolder, source: Path, method: str, task: str, seed: int) -> PlanRun | None:
+    path = folder.path
     try:
         summary = json.loads((path / "summary.json").read_text())
         evals = pd.read_csv(path / "eval.csv")
@@ -77,7 +78,7 @@ def _run(path: Path, source: Path, method: str, task: str, seed: int) -> PlanRun
         offline = float(evals["wall_s"].iloc[0] - evals["eval_wall_s"].iloc[0])
         online = float(summary["wall_s"]) - offline - eval_s
         per_episode = eval_s / float(evals["episodes"].sum())
-    status = _status(path)
+    status = folder.status()
     starts = [t for t in [status.get("started_at")] + list(status.get("resumed_at") or []) if isinstance(t, str)]
     return PlanRun(
         method,
@@ -95,14 +96,6 @@ def _run(path: Path, source: Path, method: str, task: str, seed: int) -> PlanRun
     )
 
 
-def _status(path: Path) -> dict[str, Any]:
-    try:
-        status = json.loads((path / "status.json").read_text())
-    except (OSError, ValueError):
-        return {}
-    return status if isinstance(status, dict) else {}
-
-
 def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], protocols: dict[str, dict[str, Any]]) -> tuple[list[PlanRun], list[tuple[str, str]]]:
     """The finished default-variant runs of `budget` under `source` for these methods and tasks
     that ran under today's budget fields of their task (`protocols`: task -> Budget.to_dict(),
@@ -118,7 +111,7 @@ def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], p
         if differing - PLANNED_FIELDS:
             other_protocol.append((str(spec["method"]), str(spec["task"])))
             continue
-        run = _run(folder.path, source, str(spec["method"]), str(spec["task"]), int(spec["seed"]))
+        run = _run(folder, source, str(spec["method"]), str(spec["task"]), int(spec["seed"]))
         if run is not None:
             runs.append(run)
     return runs, other_protocol
