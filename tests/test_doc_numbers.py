@@ -23,6 +23,7 @@ Reading only markdown, CSV and JSON, it runs in about 2 s (1.7 s for the first 4
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import re
 from pathlib import Path
@@ -39,7 +40,11 @@ def _flat(path: str) -> str:
 
 def _table(path: str, header_start: str) -> list[list[str]]:
     """The body rows (cells stripped) of the markdown table whose header line starts so."""
-    lines = (REPO / path).read_text(encoding="utf-8").splitlines()
+    return _rows((REPO / path).read_text(encoding="utf-8").splitlines(), header_start)
+
+
+def _rows(lines: list[str], header_start: str) -> list[list[str]]:
+    """The body rows of the first table in `lines` whose header line starts so."""
     start = next(i for i, line in enumerate(lines) if line.startswith(header_start))
     rows = []
     for line in lines[start + 2 :]:
@@ -303,18 +308,15 @@ def test_credibility_readme_tables_match_their_records(method, heading):
     run = REPO / f"reports/credibility/records/credibility/lift/{method}/default/seed0"
     lines = (REPO / "reports/credibility/README.md").read_text(encoding="utf-8").splitlines()
     section = lines[next(i for i, line in enumerate(lines) if line.startswith(heading)) :]
-    header = next(i for i, line in enumerate(section) if line.startswith("| env steps | success_once (20 episodes) |"))
-    rows = []
-    for line in section[header + 2 :]:
-        if not line.startswith("|"):
-            break
-        rows.append([cell.strip() for cell in line.strip().strip("|").split("|")])
+    header = "| env steps | success_once (20 episodes) |"
+    rows = _rows(section, header)
     evals = _evals(run)
     assert [_numbers(r[0])[0] for r in rows] == [f"{int(e['env_steps']):,}" for e in evals]
     for column, key in ((1, "success_once"), (2, "return"), (3, "max_stage")):
         _assert_printed([r[column] for r in rows], [float(e[key]) for e in evals], f"credibility {method} {key}")
     assert {int(e["episodes"]) for e in evals} == {20}
-    assert f"wall {round(_summary(run)['wall_s']):,} s" in " ".join(section[:header])
+    prose = itertools.takewhile(lambda line: not line.startswith("|"), section)  # up to the section's table
+    assert f"wall {round(_summary(run)['wall_s']):,} s" in " ".join(prose)
 
 
 def test_readme_reference_v2_sentence_matches_the_rendered_headline():
