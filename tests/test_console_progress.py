@@ -31,10 +31,15 @@ def _last(stream: io.StringIO) -> str:
     return stream.getvalue().strip().splitlines()[-1]
 
 
-def test_a_fresh_bar_extrapolates_its_rate_from_its_first_reported_count(clock: Clock) -> None:
+def _bar(description: str, total: int, info: str) -> tuple[io.StringIO, PlainProgress, int]:
+    """A plain progress printer on a string stream, with one task added at the clock's now."""
     out = io.StringIO()
     bar = PlainProgress(stream=out)
-    task = bar.add_task("dt offline", total=101, info="grad steps")
+    return out, bar, bar.add_task(description, total=total, info=info)
+
+
+def test_a_fresh_bar_extrapolates_its_rate_from_its_first_reported_count(clock: Clock) -> None:
+    out, bar, task = _bar("dt offline", 101, "grad steps")
     clock.now += 2
     bar.update(task, completed=1)                       # the runner's first report: after one step
     clock.now += 20
@@ -43,9 +48,7 @@ def test_a_fresh_bar_extrapolates_its_rate_from_its_first_reported_count(clock: 
 
 
 def test_a_resumed_bar_counts_only_the_steps_since_the_resume(clock: Clock) -> None:
-    out = io.StringIO()
-    bar = PlainProgress(stream=out)
-    task = bar.add_task("sac online", total=100_000, info="env steps")
+    out, bar, task = _bar("sac online", 100_000, "env steps")
     clock.now += 2
     bar.update(task, completed=68_800)                  # the checkpoint's count, restored at once
     clock.now += 100
@@ -54,9 +57,7 @@ def test_a_resumed_bar_counts_only_the_steps_since_the_resume(clock: Clock) -> N
 
 
 def test_an_online_bar_that_waited_at_zero_counts_from_when_it_moved(clock: Clock) -> None:
-    out = io.StringIO()
-    bar = PlainProgress(stream=out)
-    task = bar.add_task("e2dt online", total=6000, info="env steps")
+    out, bar, task = _bar("e2dt online", 6000, "env steps")
     for _ in range(10):                                 # the offline phase: the bar sits at 0 for 600 s
         clock.now += 60
         bar.update(task, completed=0)
@@ -66,9 +67,7 @@ def test_an_online_bar_that_waited_at_zero_counts_from_when_it_moved(clock: Cloc
 
 
 def test_advance_counts_from_where_the_bar_was_added(clock: Clock) -> None:
-    out = io.StringIO()
-    bar = PlainProgress(stream=out)
-    task = bar.add_task("logs", total=10, info="episodes")
+    out, bar, task = _bar("logs", 10, "episodes")
     clock.now += 30
     bar.advance(task)                                   # one episode in 30 s: 9 left take 270 s
     assert _last(out) == "logs: 1/10 (10%), episodes, elapsed 0:00:30, ETA 0:04:30"

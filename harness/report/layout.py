@@ -11,6 +11,8 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 
+from harness.report.learning_verdicts import mark_of
+
 PAPER_METHODS: tuple[str, ...] = ("dt", "her", "synther", "maple", "relo", "skilltree", "e2dt")
 ABLATION_METHODS: tuple[str, ...] = ("e2dt", "e2dt-quality-only", "e2dt-diversity-only", "dt")
 # The Decision-Transformer family (methods/dt: one learner, different samplers): their train.csv
@@ -161,14 +163,11 @@ def _variant_suffix(method: str) -> str:
 def method_label(method: str) -> str:
     """The paper's label (a variant's --set values after it); a dagger on a method not shown to
     learn (learning_verdicts.py)."""
-    from harness.report.learning_verdicts import mark_of
-
     base = base_method(method)
     return _METHOD_LABELS.get(base, (base, ""))[0] + mark_of(base) + _variant_suffix(method)
 
 
 def method_label_tex(method: str) -> str:
-    from harness.report.learning_verdicts import mark_of
     from harness.report.tables import escape_latex
 
     base = base_method(method)
