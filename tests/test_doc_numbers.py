@@ -336,3 +336,21 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     assert f"Their online gains are {gain_e2dt} and {gain_dt} points" in text
     detectable = next(r for r in _table("reports/reference/tables/headline_detectable.md", "| Task — method |") if r[0] == "NutAsm — E²DT")
     assert f"the records could have detected {detectable[-1]} points at 80 % power" in text
+
+
+def test_readme_claims_table_is_the_rendered_summary():
+    """README.md, "Which of the paper's claims reproduce": the table is reports/reference's
+    rendered claims summary, and the sentences after it are its claims' and the sim twins'."""
+    header = "| Claims of | claims | reproduces |"
+    assert _table("README.md", header) == _table("reports/reference/tables/paper_claims_summary.md", header)
+    claims = _table("reports/reference/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |")
+    reproducing = [r[0] for r in claims if r[-1] == "**reproduces**"]
+    text = _flat("README.md")
+    assert reproducing == ["Table III — NutAsm: E²DT < DT (redundancy %)"] and "The one claim that reproduces is Table III's \"removing k-DPP increases redundancy\"" in text
+    central = next(r for r in claims if r[0] == "Table I — NutAsm: E²DT > DT (success %)")
+    assert central[-1] == "**not detected**" and "E²DT > DT on Nut Assembly, is not detected" in text
+    twins = {r[0]: r for r in _table("reports/sim_twin/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |") if r[0].startswith("Table II")}
+    shelf = twins["Table II — High-Shelf (sim twin): E²DT > DT (success %)"]
+    assert shelf[-1] == "**reversed**" and f"reversed on High-Shelf ({shelf[2]} %, P = {shelf[4]})" in text
+    others = [twins[f"Table II — {t} (sim twin): E²DT > DT (success %)"][-1] for t in ("Stacking", "Target Grasp")]
+    assert others == ["**not detected**"] * 2 and "not detected on Stacking and Target Grasp" in text

@@ -43,6 +43,7 @@ from harness.report.layout import (
 from harness.report.learning_verdicts import load_learning_verdicts, marking
 from harness.report.model import Report, ReportOptions, TaskStats, success_scores, variant_scores
 from harness.report.online_phase import online_phase_section
+from harness.report.paper_claims import claims_sections
 from harness.report.paper_tables import ablation_table, rows_for, suite_table
 from harness.report.paper_values import default_paper_values_file, load_paper_values
 from harness.report.records import filter_records, load_records
@@ -178,7 +179,7 @@ def maniskill_figure(report: Report, columns: list[TaskColumn], scores: dict, st
             figures.success_bars("ManiSkill2: final success", [(c.task, c.label) for c in columns], drawn, cells, opts.expected_seeds),
         )
     else:
-        report.notes.append("The ManiSkill2 success figure is not drawn: no finished ManiSkill2 runs (pick_cube, pick_ycb, stack_cube, turn_faucet).")
+        report.notes.append(f"The ManiSkill2 success figure is not drawn: no finished ManiSkill2 runs ({', '.join(c.task for c in MANISKILL.columns)}).")
 
 
 def rliable_and_curves(report: Report, main: pd.DataFrame, main_evals: pd.DataFrame, scores: dict, stats: TaskStats, opts: ReportOptions) -> None:
@@ -224,6 +225,8 @@ def build_report(opts: ReportOptions) -> Report:
         headline_section(report, main, main_evals, opts)
         detectable_sections(report, main, opts)
         paper_tables(report, main, scores, stats, opts, paper)
+        if paper is not None:
+            claims_sections(report, records.runs, main, opts, paper)
         rliable_and_curves(report, main, main_evals, scores, stats, opts)
         online_phase_section(report, main, main_evals, of_main_rows(records.online, main), opts)
         choice_usage_section(report, of_main_rows(records.usage, main))

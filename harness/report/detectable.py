@@ -32,7 +32,7 @@ from harness.report.tables import Column, Note, Row, Table, TextCell
 SEED_LEVEL_FLAG = "*"
 
 
-def _arm(runs: pd.DataFrame, reps: int) -> tuple[int, float, float, float, bool]:
+def arm_variance(runs: pd.DataFrame, reps: int) -> tuple[int, float, float, float, bool]:
     """(seeds, episodes per seed, between-seed sd, squared standard error of the mean, seed level only) of one method."""
     rates = runs["final_success"].to_numpy(dtype=float)
     episodes = runs["final_episodes"].to_numpy(dtype=float)
@@ -59,8 +59,8 @@ def detectable_table(report: Report, main: pd.DataFrame, opts: ReportOptions) ->
     rows, cells, any_seed_level = [], {}, False
     for task, method in comparisons(main):
         task_runs = main[main["task"] == task]
-        n_x, m_x, sd_x, se2_x, flat_x = _arm(task_runs[task_runs["method"] == method], opts.reps)
-        n_y, m_y, sd_y, se2_y, flat_y = _arm(task_runs[task_runs["method"] == BASELINE], opts.reps)
+        n_x, m_x, sd_x, se2_x, flat_x = arm_variance(task_runs[task_runs["method"] == method], opts.reps)
+        n_y, m_y, sd_y, se2_y, flat_y = arm_variance(task_runs[task_runs["method"] == BASELINE], opts.reps)
         any_seed_level |= flat_x or flat_y
         mde = minimum_detectable_effect(se2_x, n_x, se2_y, n_y) if n_x >= 2 and n_y >= 2 else math.nan
         observed = task_runs.loc[task_runs["method"] == method, "final_success"].mean() - task_runs.loc[task_runs["method"] == BASELINE, "final_success"].mean()

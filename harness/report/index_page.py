@@ -11,7 +11,7 @@ from harness.report.records import Records
 from harness.report.statistics import BOOTSTRAP_SEED
 from harness.report.tables import escape_markdown
 
-SECTIONS = ("Headline: does E²DT beat DT?", "The paper's tables", "rliable statistics", "Sample efficiency", "Online phase", "Choice usage", "Published reference curves", "Sensitivity")
+SECTIONS = ("Headline: does E²DT beat DT?", "The paper's tables", "Which of the paper's claims reproduce", "rliable statistics", "Sample efficiency", "Online phase", "Choice usage", "Published reference curves", "Sensitivity")
 
 
 def _seeds_text(seeds: list[int], expected: int) -> str:

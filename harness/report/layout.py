@@ -112,8 +112,19 @@ MANISKILL = SuiteTable(
     "maniskill",
     "ManiSkill2 mean success (%) (the paper's figure fig:sim_maniskill)",
     "fig:sim_maniskill",
-    (TaskColumn("pick_cube", "PickCube"), TaskColumn("pick_ycb", "PickYCB"), TaskColumn("stack_cube", "StackCube"), TaskColumn("turn_faucet", "TurnFaucet")),
+    (
+        TaskColumn("pick_cube", "PickCube"),
+        TaskColumn("pick_ycb", "PickYCB"),
+        TaskColumn("peg_insertion", "PegInsertion (for PickYCB)"),
+        TaskColumn("stack_cube", "StackCube"),
+        TaskColumn("turn_faucet", "TurnFaucet"),
+        TaskColumn("rotate_valve", "RotateValve (for TurnFaucet)"),
+    ),
 )
+# The paper's ManiSkill tasks whose assets (YCB, PartNet-Mobility) a machine may lack, and the task
+# that stands in for each (tasks/README.md): the figure has both columns, the claims use the paper's
+# task when it has runs and the stand-in otherwise
+MANISKILL_STAND_INS: dict[str, str] = {"pick_ycb": "peg_insertion", "turn_faucet": "rotate_valve"}
 SUITES: tuple[SuiteTable, ...] = (TABLE_I, TABLE_II, TABLE_II_REAL, MANISKILL)
 OTHER_GROUP = "other"
 ABLATION_TASK = "nut_assembly"

@@ -1,0 +1,99 @@
+"""The report's claims section: every pairwise claim of the paper's Tables I–III and ManiSkill
+figure, judged on the records by the headline's rule (reproduces / not detected / reversed /
+too few seeds / not measured), the sensitivity statements with whether they were run, and a
+summary per claim group."""
+
+from __future__ import annotations
+
+import pytest
+
+from harness.report.build import ReportOptions, build_report
+from harness.report.paper_claims import VERDICTS, paper_claims
+from harness.report.paper_values import DEFAULT_FILE, load_paper_values
+from tests.test_report_helpers import selection_rows, write_run
+
+REPS = 200
+
+
+def _rows(markdown: str) -> dict[str, list[str]]:
+    """A rendered table's rows by their first cell."""
+    rows = {}
+    for line in markdown.splitlines():
+        if line.startswith("| ") and not line.startswith(("| Claim", "| Claims of")):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            rows[cells[0]] = cells[1:]
+    return rows
+
+
+@pytest.fixture(scope="module")
+def records(tmp_path_factory):
+    """nut_assembly: e2dt far above dt (5 seeds each), far below quality-only (5 seeds), one
+    diversity-only seed; e2dt's windows less redundant than dt's; relo on rotate_valve only for
+    ManiSkill's stand-in; one e2dt eta sweep trial."""
+    results = tmp_path_factory.mktemp("claims")
+    for seed in range(5):
+        write_run(results, "e2dt", "nut_assembly", seed, (0.3, 0.5, 0.8 + 0.02 * seed), selection=selection_rows([0.05, 0.05], [0.4, 0.4]))
+        write_run(results, "dt", "nut_assembly", seed, (0.1, 0.1, 0.1 + 0.02 * seed), selection=selection_rows([0.6, 0.6], [0.05, 0.05]))
+        write_run(results, "e2dt-quality-only", "nut_assembly", seed, (0.5, 0.9, 0.95 + 0.01 * seed), selection=selection_rows([0.7, 0.7], [0.06, 0.06]))
+        for method in ("e2dt", "dt"):
+            write_run(results, method, "rotate_valve", seed, (0.2, 0.3, 0.4 + 0.01 * seed))
+    write_run(results, "e2dt-diversity-only", "nut_assembly", 0, (0.0, 0.1, 0.2))
+    write_run(results, "e2dt", "nut_assembly", 7, (0.0, 0.1, 0.5), overrides={"eta": 0.5})
+    return results
+
+
+@pytest.fixture(scope="module")
+def report(records, tmp_path_factory):
+    return build_report(ReportOptions(results=records, out=tmp_path_factory.mktemp("out"), reps=REPS, compare_paper=True))
+
+
+def test_each_claim_gets_the_verdict_its_records_support(report):
+    rows = _rows(report.files["tables/paper_claims.md"].decode())
+    # columns: paper, ours, seeds, P, MDE, verdict
+    e2dt_dt = rows["Table I — NutAsm: E²DT > DT (success %)"]
+    assert e2dt_dt[0] == "55.6 vs 31.7" and e2dt_dt[2] == "5 / 5" and e2dt_dt[5] == "**reproduces**"
+    assert float(e2dt_dt[3].split()[0]) == 1.0 and float(e2dt_dt[4]) > 0  # every e2dt seed above every dt seed; an MDE
+    assert rows["Table III — NutAsm: E²DT > E²DT Quality-Only (success %)"][5] == "**reversed**"
+    assert rows["Table III — NutAsm: E²DT > E²DT Diversity-Only (success %)"][5] == "**too few seeds**"
+    assert rows["Table I — NutAsm: E²DT > SynthER (success %)"][5] == "**not measured**"
+    assert rows["Table I — BlockStack: E²DT > DT (success %)"][2] == "0 / 0"
+    # lower is better: E²DT's windows are less redundant than DT's, so "E²DT < DT (redundancy %)" holds
+    redundancy = rows["Table III — NutAsm: E²DT < DT (redundancy %)"]
+    assert redundancy[0] == "10.1 vs 42.3" and redundancy[5] == "**reproduces**"
+    assert rows["Table III — NutAsm: E²DT > E²DT Quality-Only (diversity)"][5] == "**reproduces**"
+
+
+def test_a_claim_against_dt_says_what_the_headline_says(report):
+    claims = _rows(report.files["tables/paper_claims.md"].decode())["Table I — NutAsm: E²DT > DT (success %)"]
+    headline = _rows(report.files["tables/headline_e2dt_vs_dt.md"].decode())["NutAsm — E²DT"]
+    assert claims[3] == headline[3]  # the same P(E²DT > DT) [CI], by the same bootstrap
+
+
+def test_a_maniskill_claim_moves_to_its_stand_in_when_only_that_has_runs(report):
+    rows = _rows(report.files["tables/paper_claims.md"].decode())
+    assert rows["ManiSkill figure — TurnFaucet (on rotate_valve): E²DT > DT (success %)"][2] == "5 / 5"
+    assert rows["ManiSkill figure — PickYCB: E²DT > DT (success %)"][5] == "**not measured**"  # no peg_insertion runs either
+    assert "RotateValve (for TurnFaucet)" in report.files["tables/maniskill_success.md"].decode()
+
+
+def test_sensitivity_statements_say_whether_their_sweep_was_run(report):
+    rows = _rows(report.files["tables/paper_claims.md"].decode())
+    assert rows["Sensitivity: performance remains stable for η in [0.6, 0.8]"][5] == "**sweep runs found: see the Sensitivity section (not judged here)**"
+    assert rows["Sensitivity: performance remains stable for k/N in [0.08, 0.20]"][5] == "**not run**"
+
+
+def test_the_summary_counts_every_claim_once(report):
+    summary = _rows(report.files["tables/paper_claims_summary.md"].decode())
+    claims = paper_claims(load_paper_values(DEFAULT_FILE))
+    pairwise = {k: v for k, v in summary.items() if k != "Sensitivity statements"}
+    assert sum(int(v[0]) for v in pairwise.values()) == len(claims)
+    for counts in pairwise.values():
+        assert int(counts[0]) == sum(int(c) for c in counts[1 : 1 + len(VERDICTS)])
+    assert summary["Table I — NutAsm"][:6] == ["6", "1", "0", "0", "0", "5"]  # vs DT reproduces; no baseline has runs
+    assert summary["Table III — NutAsm"][:6] == ["5", "3", "0", "1", "1", "0"]
+    assert summary["Sensitivity statements"][0] == "4" and summary["Sensitivity statements"][-1] == "3"
+
+
+def test_without_compare_paper_there_is_no_claims_section(records, tmp_path):
+    report = build_report(ReportOptions(results=records, out=tmp_path / "out", reps=REPS))
+    assert "tables/paper_claims.md" not in report.files and "tables/paper_claims_summary.md" not in report.files
