@@ -336,6 +336,8 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     assert f"Their online gains are {gain_e2dt} and {gain_dt} points" in text
     detectable = next(r for r in _table("reports/reference/tables/headline_detectable.md", "| Task — method |") if r[0] == "NutAsm — E²DT")
     assert f"the records could have detected {detectable[-1]} points at 80 % power" in text
+    beta = next(r for r in rows if r[0] == "NutAsm — E²DT (is_exponent=0.5)")
+    assert f"E²DT at β = 0.5 ({beta[1].split(' / ')[0]} of 5 seeds) ends at {beta[2].split(' / ')[0]} %, P(E²DT > DT) = {beta[4]};" in text
 
 
 def test_readme_claims_table_is_the_rendered_summary():
