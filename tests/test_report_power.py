@@ -46,6 +46,7 @@ def test_the_mde_tends_to_the_normal_formula_with_many_seeds():
     se2 = 0.01 / 400
     assert minimum_detectable_effect(se2, 400, se2, 400) == pytest.approx((stats.norm.ppf(0.975) + stats.norm.ppf(0.8)) * math.sqrt(2 * se2), rel=0.005)
     assert math.isnan(minimum_detectable_effect(se2, 1, se2, 5))
+    assert math.isnan(minimum_detectable_effect(0.0, 5, 0.0, 5))  # all failures on both sides: no noise estimate, no MDE
 
 
 def test_two_level_recovers_known_between_and_episode_variances():

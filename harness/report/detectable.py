@@ -108,7 +108,7 @@ def detectable_table(report: Report, main: pd.DataFrame, opts: ReportOptions) ->
         cells=cells,
         ci_note=False,
         notes=notes,
-        missing_note=Note("—: fewer than 2 seeds, no variance.", "---: fewer than 2 seeds, no variance."),
+        missing_note=Note("—: fewer than 2 seeds, or no variance on either side (every episode the same outcome).", "---: fewer than 2 seeds, or no variance on either side (every episode the same outcome)."),
     )
     report.table(
         SECTION,

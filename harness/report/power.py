@@ -107,12 +107,14 @@ def power(effect: float, se2_x: float, n_x: int, se2_y: float, n_y: int, alpha: 
 
 
 def minimum_detectable_effect(se2_x: float, n_x: int, se2_y: float, n_y: int, target: float = TARGET_POWER, alpha: float = ALPHA) -> float:
-    """The smallest difference of means the test detects with power `target` (NaN below 2 seeds a side)."""
+    """The smallest difference of means the test detects with power `target`: NaN below 2 seeds a
+    side, and NaN when neither side varies at all (every episode of every seed the same outcome,
+    e.g. all failures), where the records give no estimate of the noise rather than none."""
     if n_x < 2 or n_y < 2:
         return math.nan
     se = math.sqrt(se2_x + se2_y)
     if se == 0:
-        return 0.0
+        return math.nan
     return float(optimize.brentq(lambda d: power(d, se2_x, n_x, se2_y, n_y, alpha) - target, 0.0, 50.0 * se, xtol=1e-10 * se))
 
 
