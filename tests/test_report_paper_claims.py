@@ -38,7 +38,13 @@ def records(tmp_path_factory):
         for method in ("e2dt", "dt"):
             write_run(results, method, "rotate_valve", seed, (0.2, 0.3, 0.4 + 0.01 * seed))
     write_run(results, "e2dt-diversity-only", "nut_assembly", 0, (0.0, 0.1, 0.2))
-    write_run(results, "e2dt", "nut_assembly", 7, (0.0, 0.1, 0.5), overrides={"eta": 0.5})
+    # the sweep: eta flat inside [0.6, 0.8], k/N far apart inside [0.08, 0.20], H run, K not
+    for seed, (eta_06, eta_08, k_01, k_02) in enumerate(((0.50, 0.55, 0.80, 0.10), (0.60, 0.52, 0.82, 0.12))):
+        write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, eta_06), overrides={"eta": 0.6})
+        write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, eta_08), overrides={"eta": 0.8})
+        write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, k_01), overrides={"k_over_n": 0.1})
+        write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, k_02), overrides={"k_over_n": 0.2})
+        write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, 0.3), overrides={"H": 20})
     return results
 
 
@@ -76,10 +82,22 @@ def test_a_maniskill_claim_moves_to_its_stand_in_when_only_that_has_runs(report)
     assert "RotateValve (for TurnFaucet)" in report.files["tables/maniskill_success.md"].decode()
 
 
-def test_sensitivity_statements_say_whether_their_sweep_was_run(report):
+def test_sensitivity_statements_are_judged_on_the_sweep_points_inside_their_ranges(report):
     rows = _rows(report.files["tables/paper_claims.md"].decode())
-    assert rows["Sensitivity: performance remains stable for η in [0.6, 0.8]"][5] == "**sweep runs found: see the Sensitivity section (not judged here)**"
-    assert rows["Sensitivity: performance remains stable for k/N in [0.08, 0.20]"][5] == "**not run**"
+    eta = rows["Sensitivity: performance remains stable for η in [0.6, 0.8]"]
+    assert eta[1:3] == ["0.6: 55.0, 0.8: 53.5", "2 / 2"] and eta[5] == "**holds**"
+    k = rows["Sensitivity: performance remains stable for k/N in [0.08, 0.20]"]
+    assert k[5] == "**does not hold: 0.1 and 0.2 differ, P(0.2 better) = 0.00 [0.00, 0.00]**"
+    assert rows["Sensitivity: a larger H improves temporal consistency but may reduce the candidate pool's diversity"][5] == "**not judged: the records measure no temporal consistency**"
+    assert rows["Sensitivity: K in [5k, 15k] balances computation against buffer-drift tracking"][5] == "**not run**"
+
+
+def test_a_stability_statement_needs_two_values_in_its_range(records, tmp_path):
+    from harness.report.paper_claims import judge_statement
+
+    assert judge_statement("eta", "stable", {0.5: [10.0, 20.0], 0.7: [15.0, 12.0], 0.9: [30.0, 31.0]}, REPS).verdict == "cannot be judged: 1 swept value(s) in [0.6, 0.8], stability needs two"
+    assert judge_statement("eta", "stable", {0.6: [10.0], 0.8: [15.0, 12.0]}, REPS).verdict == "too few seeds"
+    assert judge_statement("eta", "stable", None, REPS).verdict == "not run"
 
 
 def test_the_summary_counts_every_claim_once(report):
@@ -91,7 +109,7 @@ def test_the_summary_counts_every_claim_once(report):
         assert int(counts[0]) == sum(int(c) for c in counts[1 : 1 + len(VERDICTS)])
     assert summary["Table I — NutAsm"][:6] == ["6", "1", "0", "0", "0", "5"]  # vs DT reproduces; no baseline has runs
     assert summary["Table III — NutAsm"][:6] == ["5", "3", "0", "1", "1", "0"]
-    assert summary["Sensitivity statements"][0] == "4" and summary["Sensitivity statements"][-1] == "3"
+    assert summary["Sensitivity statements"][:6] == ["4", "1", "0", "1", "0", "2"]  # eta holds, k/N does not, H not judged, K not run
 
 
 def test_without_compare_paper_there_is_no_claims_section(records, tmp_path):

@@ -226,7 +226,7 @@ def build_report(opts: ReportOptions) -> Report:
         detectable_sections(report, main, opts)
         paper_tables(report, main, scores, stats, opts, paper)
         if paper is not None:
-            claims_sections(report, records.runs, main, opts, paper)
+            claims_sections(report, records, main, opts, paper)
         rliable_and_curves(report, main, main_evals, scores, stats, opts)
         online_phase_section(report, main, main_evals, of_main_rows(records.online, main), opts)
         choice_usage_section(report, of_main_rows(records.usage, main))

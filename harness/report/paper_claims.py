@@ -15,8 +15,12 @@ task and one metric, the paper's two numbers beside ours:
   four tasks": E²DT > DT per task (the figure's numbers are not in the paper's text, so none beside);
   PickYCB and TurnFaucet on their stand-ins (layout.MANISKILL_STAND_INS) when only those have runs.
 - The sensitivity statements (the paper's ablation paragraph): k/N and η ranges where performance
-  "remains stable", H's trade-off, K's balance. They are not pairwise; a row says whether sweep
-  runs of that parameter exist, and the Sensitivity section shows them (not judged here).
+  "remains stable", H's trade-off, K's balance, judged on the Sensitivity section's points on Nut
+  Assembly (sweep runs and the default-variant runs at the default value): a stability statement
+  holds when no two swept values inside its range differ detectably (every pair's P CI contains
+  0.5: "stable as far as these runs can tell", not a proof of flatness), does not hold when a pair
+  does, and cannot be judged with fewer than two values in the range. H's and K's statements name
+  quantities the records do not measure (temporal consistency, buffer-drift tracking): not judged.
 
 Verdict of "A better than B" on a metric: P(A better than B), rliable's probability of improvement
 over the two methods' per-run values (final success_once; redundancy and diversity as Table III
@@ -34,9 +38,9 @@ The same verdict rule as the headline's, so a Table I row against DT says what t
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, replace
+from itertools import combinations
 
 import numpy as np
 import pandas as pd
@@ -46,7 +50,8 @@ from harness.report.layout import ABLATION_TASK, MANISKILL, MANISKILL_STAND_INS,
 from harness.report.model import Report, ReportOptions
 from harness.report.paper_values import PaperValue, lookup
 from harness.report.power import minimum_detectable_effect
-from harness.report.sensitivity import SENSITIVITY_PARAMS, SWEPT_METHOD, param_of
+from harness.report.records import Records
+from harness.report.sensitivity import sensitivity_points
 from harness.report.statistics import Estimate, probability_of_improvement
 from harness.report.tables import Column, Note, Row, Table, TextCell, escape_latex
 
@@ -66,7 +71,14 @@ SENSITIVITY_STATEMENTS: tuple[tuple[str, str], ...] = (
     ("H", "a larger H improves temporal consistency but may reduce the candidate pool's diversity"),
     ("K", "K in [5k, 15k] balances computation against buffer-drift tracking"),
 )
-
+STABLE_RANGES: dict[str, tuple[float, float]] = {"k_over_n": (0.08, 0.20), "eta": (0.6, 0.8)}
+# the statements with no range: what the records lack to judge them
+UNJUDGED: dict[str, str] = {
+    "H": "not judged: the records measure no temporal consistency",
+    "K": "not judged: the records measure no buffer-drift tracking",
+}
+# a statement's verdict -> the summary column it counts in
+STATEMENT_COLUMNS = {"holds": "reproduces", "does not hold": "reversed", "too few seeds": "too few seeds"}
 
 @dataclass(frozen=True)
 class Claim:
@@ -158,13 +170,37 @@ def judge(claim: Claim, main: pd.DataFrame, reps: int) -> Judged:
     return Judged(claim, verdict, n_better, n_worse, *means, p, mde)
 
 
-def swept_params(runs: pd.DataFrame) -> set[str]:
-    """The sensitivity parameters some e2dt run on the ablation task overrides (sweep trials)."""
-    found: set[str] = set()
-    for method, task, overrides in zip(runs["method"], runs["task"], runs["overrides"], strict=True):
-        if method == SWEPT_METHOD and task == ABLATION_TASK:
-            found |= {p for p in (param_of(k) for k in json.loads(overrides)) if p is not None}
-    return found
+@dataclass(frozen=True)
+class Statement:
+    param: str
+    text: str
+    verdict: str  # not run / holds / does not hold / too few seeds / cannot be judged: ... / not judged: ...
+    runs_at: dict[float, list[float]]  # the values judged (in the range) -> their runs' final success %
+
+
+def judge_statement(param: str, text: str, runs_at: dict[float, list[float]] | None, reps: int) -> Statement:
+    """A stability statement ("performance remains stable for p in [lo, hi]") holds when no two swept
+    values in the range differ detectably (every pair's P CI contains 0.5), and does not hold when
+    some pair does; the others are not judged. `runs_at`: the sweep's points on the ablation task."""
+    if not runs_at:
+        return Statement(param, text, "not run", {})
+    if param not in STABLE_RANGES:
+        return Statement(param, text, UNJUDGED[param], {})
+    low, high = STABLE_RANGES[param]
+    inside = {v: r for v, r in runs_at.items() if low - 1e-9 <= v <= high + 1e-9}
+    if len(inside) < 2:
+        return Statement(param, text, f"cannot be judged: {len(inside)} swept value(s) in [{low:g}, {high:g}], stability needs two", inside)
+    if min(len(r) for r in inside.values()) < 2:
+        return Statement(param, text, "too few seeds", inside)
+    for a, b in combinations(sorted(inside), 2):
+        p = probability_of_improvement(np.array(inside[b]).reshape(-1, 1), np.array(inside[a]).reshape(-1, 1), reps)
+        if p.low > 0.5 or p.high < 0.5:
+            return Statement(param, text, f"does not hold: {a:g} and {b:g} differ, P({b:g} better) = {p.value:.2f} [{p.low:.2f}, {p.high:.2f}]", inside)
+    return Statement(param, text, "holds", inside)
+
+
+def statement_column(verdict: str) -> str:
+    return STATEMENT_COLUMNS.get(verdict.split(":")[0], "not measured")
 
 
 def _tex(text: str) -> str:
@@ -183,8 +219,8 @@ def _claim_row(key: str, claim: Claim) -> Row:
     return Row(key, md, tex)
 
 
-def claims_sections(report: Report, runs: pd.DataFrame, main: pd.DataFrame, opts: ReportOptions, paper: list[PaperValue]) -> None:
-    """`runs`: every run (for the sweep check); `main`: the main-table runs (default variants under their names)."""
+def claims_sections(report: Report, records: Records, main: pd.DataFrame, opts: ReportOptions, paper: list[PaperValue]) -> None:
+    """`records`: every run (the sweep's points); `main`: the main-table runs (default variants under their names)."""
     claims = [on_stand_in(c, main) for c in paper_claims(paper)]
     claims = [c for c in claims if (opts.tasks is None or c.task in opts.tasks) and (opts.methods is None or {c.better, c.worse} <= set(opts.methods))]
     if not claims:
@@ -208,14 +244,18 @@ def claims_sections(report: Report, runs: pd.DataFrame, main: pd.DataFrame, opts
         versus = f"{c.worse}:{c.metric}"
         report.result("paper_claims", c.task, c.better, "probability_better", j.p, n=min(j.n_better, j.n_worse) if j.p is None else None, versus=versus)
         report.result("paper_claims", c.task, c.better, "mde_points_80_power", value=j.mde, n=min(j.n_better, j.n_worse), versus=versus)
-    swept = swept_params(runs)
-    for param, statement in SENSITIVITY_STATEMENTS:
-        key = f"sensitivity/{param}"
-        said = "sweep runs found: see the Sensitivity section (not judged here)" if param in swept else "not run"
-        rows.append(Row(key, f"Sensitivity: {statement}", f"Sensitivity: {_tex(statement)}"))
-        for column in ("paper", "ours", "seeds", "p", "mde"):
-            cells[(key, column)] = TextCell("—", "---")
-        cells[(key, "verdict")] = TextCell(f"**{said}**", _tex(said))
+    sweep = sensitivity_points(records.runs, records.configs, opts.reps).runs_at.get(ABLATION_TASK, {}) if opts.tasks is None or ABLATION_TASK in opts.tasks else {}
+    statements = [judge_statement(param, text, sweep.get(param), opts.reps) for param, text in SENSITIVITY_STATEMENTS]
+    for st in statements:
+        key = f"sensitivity/{st.param}"
+        rows.append(Row(key, f"Sensitivity: {st.text}", f"Sensitivity: {_tex(st.text)}"))
+        ours = ", ".join(f"{v:g}: {np.mean(r):.1f}" for v, r in st.runs_at.items()) or "—"
+        seeds = " / ".join(str(len(r)) for r in st.runs_at.values()) or "—"
+        for column, text in (("paper", "—"), ("ours", ours), ("seeds", seeds), ("p", "—"), ("mde", "—")):
+            cells[(key, column)] = TextCell(text, _tex(text))
+        cells[(key, "verdict")] = TextCell(f"**{st.verdict}**", _tex(st.verdict))
+        for value, runs_at in st.runs_at.items():
+            report.result("paper_claims", ABLATION_TASK, "e2dt", "sensitivity_success_pct", value=float(np.mean(runs_at)), n=len(runs_at), versus=st.param, x=value)
     claims_table = Table(
         key="paper_claims",
         title="The paper's claims, one by one",
@@ -247,7 +287,7 @@ def claims_sections(report: Report, runs: pd.DataFrame, main: pd.DataFrame, opts
         ],
         missing_note=Note("—: nothing to show (no runs, or not a number the paper prints).", "---: nothing to show (no runs, or not a number the paper prints)."),
     )
-    summary_section(report, judged, swept)  # first on the index page, the claims one by one after it
+    summary_section(report, judged, statements)  # first on the index page, the claims one by one after it
     report.table(
         SECTION,
         claims_table,
@@ -255,12 +295,16 @@ def claims_sections(report: Report, runs: pd.DataFrame, main: pd.DataFrame, opts
     )
 
 
-def summary_section(report: Report, judged: list[Judged], swept: set[str]) -> None:
-    """Per claim group, how many of its claims got each verdict."""
+def summary_section(report: Report, judged: list[Judged], statements: list[Statement]) -> None:
+    """Per claim group, how many of its claims got each verdict; the sensitivity statements as one group."""
     groups: dict[str, dict[str, int]] = {}
     for j in judged:
         counts = groups.setdefault(j.claim.group, dict.fromkeys(VERDICTS, 0))
         counts[j.verdict] += 1
+    if statements:
+        counts = groups.setdefault("Sensitivity statements", dict.fromkeys(VERDICTS, 0))
+        for st in statements:
+            counts[statement_column(st.verdict)] += 1
     rows, cells = [], {}
     for group, counts in groups.items():
         rows.append(Row(group, group, _tex(group)))
@@ -268,12 +312,6 @@ def summary_section(report: Report, judged: list[Judged], swept: set[str]) -> No
         for verdict in VERDICTS:
             cells[(group, verdict)] = TextCell(str(counts[verdict]), str(counts[verdict]))
         report.result("paper_claims_summary", group, SUBJECT, "claims", value=sum(counts.values()))
-    run = len(swept & set(SENSITIVITY_PARAMS))
-    rows.append(Row("sensitivity", "Sensitivity statements", "Sensitivity statements"))
-    cells[("sensitivity", "claims")] = TextCell(str(len(SENSITIVITY_STATEMENTS)), str(len(SENSITIVITY_STATEMENTS)))
-    for verdict in VERDICTS:
-        text = str(len(SENSITIVITY_STATEMENTS) - run) if verdict == "not measured" else "—"
-        cells[("sensitivity", verdict)] = TextCell(text, text if text != "—" else "---")
     table = Table(
         key="paper_claims_summary",
         title="The paper's claims: how many reproduce",
@@ -282,7 +320,11 @@ def summary_section(report: Report, judged: list[Judged], swept: set[str]) -> No
         rows=rows,
         cells=cells,
         ci_note=False,
-        notes=[Note("Each claim and its numbers: tables/paper_claims.md. Sensitivity statements are not pairwise: not measured counts those with no sweep runs.", "Each claim and its numbers: tables/paper\\_claims.md. Sensitivity statements are not pairwise: not measured counts those with no sweep runs.")],
-        missing_note=Note("—: not a pairwise verdict.", "---: not a pairwise verdict."),
+        notes=[
+            Note(
+                "Each claim and its numbers: tables/paper_claims.md. Sensitivity statements: reproduces counts those that hold, reversed those that do not, not measured those not run or not judged.",
+                "Each claim and its numbers: tables/paper\\_claims.md. Sensitivity statements: reproduces counts those that hold, reversed those that do not, not measured those not run or not judged.",
+            )
+        ],
     )
     report.table(SECTION, table, "Per table of the paper (and per task), how many of its pairwise claims these records reproduce, do not detect, reverse, or cannot judge yet.")

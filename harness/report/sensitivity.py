@@ -70,6 +70,8 @@ class SensitivityData:
     points: dict[str, dict[str, list[tuple[float, Estimate]]]] = field(default_factory=dict)
     defaults: dict[str, dict[str, float | None]] = field(default_factory=dict)  # task -> param -> default value
     sweep_runs: int = 0
+    # task -> param -> value -> the final success (%) of each run at that value (the points' data)
+    runs_at: dict[str, dict[str, dict[float, list[float]]]] = field(default_factory=dict)
 
 
 def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], reps: int) -> SensitivityData:
@@ -89,6 +91,7 @@ def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], r
         params_here = sorted({p for rid in task_runs["run_id"] if rid in touched for p in touched[rid]}, key=SENSITIVITY_PARAMS.index)
         data.points[task] = {}
         data.defaults[task] = {}
+        data.runs_at[task] = {}
         for param in params_here:
             swept: dict[float, list[float]] = {}
             defaults: dict[float, list[float]] = {}
@@ -112,6 +115,7 @@ def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], r
                 if est is not None:
                     points.append((value, est))
             data.points[task][param] = points
+            data.runs_at[task][param] = {v: values[v] for v in sorted(values)}
             data.defaults[task][param] = default_value
     return data
 
