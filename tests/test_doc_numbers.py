@@ -346,9 +346,15 @@ def test_readme_claims_table_is_the_rendered_summary():
     header = "| Claims of | claims | reproduces |"
     assert _table("README.md", header) == _table("reports/reference/tables/paper_claims_summary.md", header)
     claims = _table("reports/reference/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |")
-    reproducing = [r[0] for r in claims if r[-1] == "**reproduces**"]
+    reproducing = {r[0]: r for r in claims if r[-1] == "**reproduces**"}
     text = _flat("README.md")
-    assert reproducing == ["Table III — NutAsm: E²DT < DT (redundancy %)"] and "The one claim that reproduces is Table III's \"removing k-DPP increases redundancy\"" in text
+    redundancy, diversity = "Table III — NutAsm: E²DT < DT (redundancy %)", "Table III — NutAsm: E²DT > E²DT Quality-Only (diversity)"
+    assert sorted(reproducing) == sorted([redundancy, diversity]), sorted(reproducing)
+    ours = [reproducing[k][2].split(" vs ") for k in (redundancy, diversity)]
+    assert f"(E²DT's selected windows {ours[0][0]} % redundant against uniform replay's {ours[0][1]} %)" in text
+    assert f"(diversity {ours[1][0]} against Quality-Only's {ours[1][1]})" in text
+    assert not any(r[-1] == "**reproduces**" for r in claims if r[0].startswith("Table III") and "(success %)" in r[0])  # "none of Table III's success orderings"
+    assert "none of Table III's success orderings reproduces" in text
     central = next(r for r in claims if r[0] == "Table I — NutAsm: E²DT > DT (success %)")
     assert central[-1] == "**not detected**" and "E²DT > DT on Nut Assembly, is not detected" in text
     twins = {r[0]: r for r in _table("reports/sim_twin/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |") if r[0].startswith("Table II")}
