@@ -192,7 +192,37 @@ def test_a_primitives_task_reward_is_its_last_steps_or_the_sum_over_its_steps(tm
     total = float(run.replay.reward[: run.replay.size].sum())
     assert run.replay.size == primitives
     assert total == pytest.approx(primitives if primitive_reward == "last" else steps)
+    assert np.all(run.replay.discount[: run.replay.size] == np.float32(0.99))  # gamma per primitive, whatever its length
     ctx.close()
+
+
+def test_smdp_rewards_discount_within_a_primitive_and_its_next_state_by_its_length(tmp_path):
+    """primitive_reward: smdp, 1 paid per low-level step: a primitive of n steps stores
+    1 + g + ... + g^(n-1) and the discount g^n, so the lengths add up to the env steps spent."""
+    torch.manual_seed(0)
+    gamma = 0.9
+    overrides = {"primitive_reward": "smdp", "affordance_penalty": 0.0, "offline_logs": "none", "reward_scale": 1.0, "gamma": gamma}
+    ctx = _toy_ctx(tmp_path, online_steps=37, horizon=60, overrides=overrides, wrap=_OnePerStep)
+    run = MapleRun(ctx)
+    run.train(None)
+    n = run.replay.size
+    lengths = np.rint(np.log(run.replay.discount[:n].astype(np.float64)) / math.log(gamma))
+    assert lengths.min() >= 1 and lengths.sum() == 37 and lengths.max() > 1  # a primitive longer than one step
+    np.testing.assert_allclose(run.replay.reward[:n], (1.0 - gamma**lengths) / (1.0 - gamma), rtol=1e-5)
+    ctx.close()
+
+
+def test_the_critic_target_discounts_each_transition_by_its_own_discount():
+    torch.manual_seed(0)
+    agent = HybridSAC(3, np.array([[1.0], [0.0]], np.float32), {"hidden": [8], "learning_rate": 1e-3, "gamma": 0.9, "tau": 0.01, "init_alpha": 0.5, "task_entropy_scale": 0.5})
+    obs, k, x = torch.randn(4, 3), torch.tensor([0, 1, 0, 1]), torch.zeros(4, 1)
+    reward, alive = torch.arange(4.0), torch.zeros(4)
+    alphas = (torch.tensor(0.5), torch.tensor(0.5))
+    torch.manual_seed(1)
+    v_gamma = (agent.td_target(Batch(obs, k, x, reward, obs, alive), *alphas) - reward) / 0.9  # None: gamma for every transition
+    torch.manual_seed(1)
+    own = agent.td_target(Batch(obs, k, x, reward, obs, alive, torch.tensor([0.0, 0.5, 0.9, 1.0])), *alphas)
+    torch.testing.assert_close(own, reward + torch.tensor([0.0, 0.5, 0.9, 1.0]) * v_gamma)
 
 
 def _bandit_batch(n: int, k_choice: torch.Tensor, x: torch.Tensor) -> Batch:
@@ -314,7 +344,7 @@ def test_harness_run_maple_on_lift_smoke_end_to_end_with_the_primitive_histogram
     assert "| Task @ env steps | " + " | ".join(PRIMITIVES) + " |" in usage and "lift @ 80 (n=1)" in usage
 
 
-@pytest.mark.parametrize(("key", "valid"), [("primitive_reward", "last, sum"), ("offline_logs", "atomic, none")])
+@pytest.mark.parametrize(("key", "valid"), [("primitive_reward", "last, sum, smdp"), ("offline_logs", "atomic, none")])
 def test_an_unknown_choice_in_maples_config_is_one_line_naming_the_valid_ones(key, valid):
     from harness.errors import UserError
     from harness.method_config import resolve_config

@@ -4,13 +4,13 @@ defaults:
   hidden: [256, 256]           # actor (task and parameter heads) and critic hidden layers
   learning_rate: 0.0003
   batch_size: 256
-  gamma: 0.99                  # per primitive (one high-level step)
+  gamma: 0.99                  # per primitive (one high-level step); per low-level step under primitive_reward: smdp
   tau: 0.005
   init_alpha: 1.0              # both temperatures start here
   task_entropy_scale: 0.5      # target entropy of the primitive choice: 0.5 * log K
   affordance_penalty: 15.0     # lambda_aff: MAPLE's aff_penalty_fac (scripts/train.py)
   reward_scale: 5.0            # multiplies the task's shaped reward (robosuite: [0, 1] a step), as MAPLE's env reward_scale 5: the penalty is 3x the best step
-  primitive_reward: last       # a primitive's task reward: last (its last low-level step's, MAPLE's) or sum (over its steps)
+  primitive_reward: last       # a primitive's task reward: last (its last low-level step's, MAPLE's), sum (over its steps) or smdp (discounted over its steps, next state discounted gamma^steps)
   updates_per_env_step: 1.0    # gradient steps per low-level env step a primitive spent (sac: 1)
   random_primitives: 50        # warm-up: uniform primitives and parameters, no updates before it ends
   offline_logs: atomic         # atomic: the shared logs enter the replay as atomic primitives; none

@@ -9,7 +9,8 @@ Because K is small the expectation over k is exact: every loss samples x for eve
 and weighs by pi_task(k | s) instead of sampling k.
 
     V(s')       = sum_k pi(k|s') [ min_j Q'_j(s', k, x'_k) - a_task log pi(k|s') - a_param log pi(x'_k|s',k) ]
-    critic loss = sum_j (Q_j(s, k, x) - (r + gamma (1 - terminal) V(s')))^2
+    critic loss = sum_j (Q_j(s, k, x) - (r + d (1 - terminal) V(s')))^2      d: gamma, or the
+                  transition's own discount (gamma^n over its n low-level steps, `smdp` rewards)
     actor loss  = sum_k pi(k|s) [ a_task log pi(k|s) + a_param log pi(x_k|s,k) - min_j Q_j(s, k, x_k) ]
     temperature losses: log a_task * (H_task - 0.5 log K),
                         log a_param * sum_k pi(k|s) (-log pi(x_k|s,k) - (-d_k))     (both detached)
@@ -108,6 +109,7 @@ class Batch:
     reward: torch.Tensor
     next_obs: torch.Tensor
     terminal: torch.Tensor
+    discount: torch.Tensor | None = None  # per transition; None: gamma for every one
 
 
 class HybridSAC:
@@ -131,13 +133,18 @@ class HybridSAC:
         self.gamma, self.tau = float(cfg["gamma"]), float(cfg["tau"])
         self.updates = 0
 
+    @torch.no_grad()
+    def td_target(self, batch: Batch, alpha_task: torch.Tensor, alpha_param: torch.Tensor) -> torch.Tensor:
+        """r + d (1 - terminal) V(s'), d the transition's discount (gamma when the batch has none)."""
+        probs, log_pk, x, log_px = self.actor.sample(batch.next_obs)
+        q_next = self.critic_target.every_primitive(batch.next_obs, x)
+        v_next = (probs * (q_next - alpha_task * log_pk - alpha_param * log_px)).sum(-1)
+        discount = self.gamma if batch.discount is None else batch.discount
+        return batch.reward + discount * (1.0 - batch.terminal) * v_next
+
     def update(self, batch: Batch) -> dict[str, float]:
         alpha_task, alpha_param = self.log_alpha_task.exp().detach(), self.log_alpha_param.exp().detach()
-        with torch.no_grad():
-            probs, log_pk, x, log_px = self.actor.sample(batch.next_obs)
-            q_next = self.critic_target.every_primitive(batch.next_obs, x)
-            v_next = (probs * (q_next - alpha_task * log_pk - alpha_param * log_px)).sum(-1)
-            target = batch.reward + self.gamma * (1.0 - batch.terminal) * v_next
+        target = self.td_target(batch, alpha_task, alpha_param)
         onehot = F.one_hot(batch.primitive, self.k).float()
         q1, q2 = self.critic(batch.obs, onehot, batch.params)
         critic_loss = F.mse_loss(q1, target) + F.mse_loss(q2, target)

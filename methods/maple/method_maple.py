@@ -10,7 +10,7 @@ from harness.method_config import is_number
 from harness.registry import register_method
 
 OFFLINE_LOGS = ("atomic", "none")
-PRIMITIVE_REWARDS = ("last", "sum")
+PRIMITIVE_REWARDS = ("last", "sum", "smdp")
 
 
 def check_maple_config(config: dict[str, Any]) -> None:

@@ -12,8 +12,10 @@
        gradient steps (fractions carried), so compute per env step matches `sac`'s.
 
 A primitive's reward is `reward_scale * r - affordance_penalty * (1 - score)`: r is the task's
-shaped reward after the primitive's last low-level step (`primitive_reward: last`, MAPLE's) or
-the sum of its low-level steps' rewards (`sum`), score its affordance
+shaped reward after the primitive's last low-level step (`primitive_reward: last`, MAPLE's), the
+sum of its low-level steps' rewards (`sum`), or their discounted sum r_0 + g r_1 + ... + g^(n-1)
+r_(n-1) with the next state discounted by g^n (`smdp`: the semi-MDP return, g = gamma per
+low-level step, so a primitive's value does not depend on how many steps it takes), score its affordance
 (methods/maple/affordance.py) at the keypoints read when it starts. Episodes end at the task's
 horizon (truncation: bootstrapped). Per evaluation, selection.csv gets the primitive usage
 histogram of the evaluation episodes (`eval_<primitive>`, fractions of the primitives chosen)
@@ -73,13 +75,13 @@ def histogram(counts: np.ndarray, prefix: str) -> dict[str, float]:
     return {f"{prefix}_{name}": round(float(c) / total, 4) for name, c in zip(PRIMITIVES, counts, strict=True)}
 
 
-def add_offline_logs(replay: PrimitiveReplay, ctx: TrainContext, view: PrimitiveView, param_dim: int, reward_scale: float) -> int:
+def add_offline_logs(replay: PrimitiveReplay, ctx: TrainContext, view: PrimitiveView, param_dim: int, reward_scale: float, gamma: float) -> int:
     """Each logged low-level step (s, a, r, s') as an atomic primitive (no affordance penalty);
     the last step of a logged episode has no stored next observation and is left out."""
     added = 0
     for traj in ctx.dataset.trajectories:
         for t in range(len(traj) - 1):
-            replay.add(traj.observations[t], ATOMIC, atomic_params(view, traj.actions[t], param_dim), reward_scale * float(traj.rewards[t]), traj.observations[t + 1], False)
+            replay.add(traj.observations[t], ATOMIC, atomic_params(view, traj.actions[t], param_dim), reward_scale * float(traj.rewards[t]), traj.observations[t + 1], False, gamma)
             added += 1
     return added
 
@@ -94,7 +96,7 @@ class MapleRun:
         obs_dim = ctx.task_info.obs_dim
         self.agent = HybridSAC(obs_dim, self.masks, self.cfg, ctx.device)
         capacity = ctx.dataset.transitions + ctx.budget.online_steps + 1
-        self.replay = PrimitiveReplay(capacity, obs_dim, self.library.param_dim)
+        self.replay = PrimitiveReplay(capacity, obs_dim, self.library.param_dim, float(self.cfg["gamma"]))
         self.policy = MaplePolicy(self.agent, self.library, ctx.device)
         self.primitives_done = 0
         self.update_credit = 0.0
@@ -146,19 +148,20 @@ class MapleRun:
         ctx, cfg = self.ctx, self.cfg
         obs, _ = self.env.reset()
         gripper, ep_return, success, primitives, done = OPEN, 0.0, False, 0, False
-        primitive_steps, cut = 0, False
+        primitive_steps, cut, gamma = 0, False, float(cfg["gamma"])
         while not done and ctx.online_steps_left > 0:
             k, params = self.choose(obs)
             name = PRIMITIVES[k]
             keypoints = self.view.keypoints().get(name)
             score = affordance_score(self.library.position(name, params), keypoints, self.view.keypoint_box)
             run = self.library.start(name, params, obs, gripper)
-            start_obs, reward, reward_sum, steps, terminated = obs, 0.0, 0.0, 0, False
+            start_obs, reward, reward_sum, reward_discounted, steps, terminated = obs, 0.0, 0.0, 0.0, 0, False
             while ctx.online_steps_left > 0:
                 action = run.next_action(obs)
                 if action is None:
                     break
                 obs, reward, terminated, truncated, info = self.env.step(action)
+                reward_discounted += gamma**steps * float(reward)
                 steps += 1
                 reward_sum += float(reward)
                 ep_return += float(reward)
@@ -170,9 +173,10 @@ class MapleRun:
             primitive_steps += steps
             # the budget cut it if, asked once more (no env step), it would still act
             cut |= ctx.online_steps_left == 0 and not done and run.next_action(obs) is not None
-            task_reward = reward_sum if cfg["primitive_reward"] == "sum" else float(reward)
+            task_reward = {"last": float(reward), "sum": reward_sum, "smdp": reward_discounted}[cfg["primitive_reward"]]
+            discount = gamma**steps if cfg["primitive_reward"] == "smdp" else gamma
             shaped = float(cfg["reward_scale"]) * task_reward - float(cfg["affordance_penalty"]) * (1.0 - score)
-            self.replay.add(start_obs, k, params, shaped, obs, bool(terminated))
+            self.replay.add(start_obs, k, params, shaped, obs, bool(terminated), discount)
             self.primitives_done += 1
             self.train_counts[k] += 1
             primitives += 1
@@ -189,7 +193,7 @@ class MapleRun:
         if saved is None:
             added = 0
             if cfg["offline_logs"] == "atomic":
-                added = add_offline_logs(self.replay, ctx, self.view, self.library.param_dim, float(cfg["reward_scale"]))
+                added = add_offline_logs(self.replay, ctx, self.view, self.library.param_dim, float(cfg["reward_scale"]), float(cfg["gamma"]))
             ctx.log(f"replay: {added} offline transitions as atomic primitives (offline_logs={cfg['offline_logs']}); parameter dims {self.library.dims}")
         chunk = max(1, int(cfg["offline_log_every"]))
         while ctx.offline_step < ctx.budget.offline_steps:
