@@ -301,11 +301,19 @@ def test_online_readme_arm_noise_table_matches_its_records():
         _assert_printed(_numbers(deterministic), values, f"seed {seed} v2 dt")
 
 
-@pytest.mark.parametrize(("method", "heading"), [("sac", "## SAC on lift"), ("her", "## HER on lift")])
-def test_credibility_readme_tables_match_their_records(method, heading):
+@pytest.mark.parametrize(
+    ("method", "variant", "heading"),
+    [
+        ("sac", "default", "## SAC on lift"),
+        ("her", "default", "## HER on lift"),
+        ("maple", "default", "### MAPLE as MAPLE sets it up"),
+        ("maple", "set-e1d56a50b6", "### MAPLE, the sum of its steps' rewards"),
+    ],
+)
+def test_credibility_readme_tables_match_their_records(method, variant, heading):
     """reports/credibility/README.md, each credibility run's section: every evaluation of the run
     (env steps, success_once, return, max stage) and its wall."""
-    run = REPO / f"reports/credibility/records/credibility/lift/{method}/default/seed0"
+    run = REPO / f"reports/credibility/records/credibility/lift/{method}/{variant}/seed0"
     lines = (REPO / "reports/credibility/README.md").read_text(encoding="utf-8").splitlines()
     section = lines[next(i for i, line in enumerate(lines) if line.startswith(heading)) :]
     header = "| env steps | success_once (20 episodes) |"

@@ -107,7 +107,7 @@ COMMITTED_REPORTS = {
     "sim_twin": {"budget": "quick", "methods": ["bc", "dt", "e2dt"], "compare_paper": True, "expected_seeds": 3},
     "baselines": {"methods": ["skilltree", "dt", "maple", "synther", "sac"], "variants": True, "expected_seeds": 3},
     "baselines/maple_reward_scale_1": {"variants": True, "expected_seeds": 3},
-    "credibility": {"budget": "credibility", "tasks": ["lift"], "expected_seeds": 1, "reference_curves": Path("reports/credibility/reference_curves.yaml")},
+    "credibility": {"budget": "credibility", "tasks": ["lift"], "expected_seeds": 1, "reference_curves": Path("reports/credibility/reference_curves.yaml"), "variants": True},
 }
 
 
