@@ -308,6 +308,7 @@ def test_online_readme_arm_noise_table_matches_its_records():
         ("her", "default", "## HER on lift"),
         ("maple", "default", "### MAPLE as MAPLE sets it up"),
         ("maple", "set-e1d56a50b6", "### MAPLE, the sum of its steps' rewards"),
+        ("maple", "set-2c9d21d75c", "### MAPLE with its early exploration target"),
     ],
 )
 def test_credibility_readme_tables_match_their_records(method, variant, heading):
