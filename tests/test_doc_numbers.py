@@ -358,10 +358,12 @@ def test_readme_claims_table_is_the_rendered_summary():
     reproducing = {r[0]: r for r in claims if r[-1] == "**reproduces**"}
     text = _flat("README.md")
     redundancy, diversity = "Table III — NutAsm: E²DT < DT (redundancy %)", "Table III — NutAsm: E²DT > E²DT Quality-Only (diversity)"
-    assert sorted(reproducing) == sorted([redundancy, diversity]), sorted(reproducing)
-    ours = [reproducing[k][2].split(" vs ") for k in (redundancy, diversity)]
+    her = "Table I — NutAsm: E²DT > HER† (success %)"
+    assert sorted(reproducing) == sorted([redundancy, diversity, her]), sorted(reproducing)
+    ours = [reproducing[k][2].split(" vs ") for k in (redundancy, diversity, her)]
     assert f"(E²DT's selected windows {ours[0][0]} % redundant against uniform replay's {ours[0][1]} %)" in text
     assert f"(diversity {ours[1][0]} against Quality-Only's {ours[1][1]})" in text
+    assert f"E²DT > HER† on Nut Assembly ({ours[2][0]} against {ours[2][1]} %;" in text
     assert not any(r[-1] == "**reproduces**" for r in claims if r[0].startswith("Table III") and "(success %)" in r[0])  # "none of Table III's success orderings"
     assert "none of Table III's success orderings reproduces" in text
     central = next(r for r in claims if r[0] == "Table I — NutAsm: E²DT > DT (success %)")
