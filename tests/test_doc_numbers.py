@@ -309,6 +309,7 @@ def test_online_readme_arm_noise_table_matches_its_records():
         ("maple", "default", "### MAPLE as MAPLE sets it up"),
         ("maple", "set-e1d56a50b6", "### MAPLE, the sum of its steps' rewards"),
         ("maple", "set-2c9d21d75c", "### MAPLE with its early exploration target"),
+        ("maple", "set-4f7b2bf142", "### MAPLE with the semi-MDP reward"),
     ],
 )
 def test_credibility_readme_tables_match_their_records(method, variant, heading):

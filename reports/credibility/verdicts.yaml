@@ -9,3 +9,7 @@
   shown_to_learn: false
   why: on lift from scratch (credibility budget, seed 0) no evaluation succeeds in 100,000 env steps; its goal (the cube's height, the same every episode) gives relabelling no signal before a first lift, and three chance lifts were too few
   see: reports/credibility/README.md
+- method: maple
+  shown_to_learn: false
+  why: on lift from scratch (credibility budget, seed 0) no evaluation succeeds in 100,000 env steps in four set-ups; with MAPLE's per-primitive reward and this harness's low-level horizon its choice collapses to the shortest primitive (atomic), with the reward summed or semi-MDP to push, and at MAPLE's update ratio the budget leaves 1,642 updates
+  see: reports/credibility/README.md
