@@ -109,7 +109,7 @@ def power(effect: float, se2_x: float, n_x: int, se2_y: float, n_y: int, alpha: 
 def minimum_detectable_effect(se2_x: float, n_x: int, se2_y: float, n_y: int, target: float = TARGET_POWER, alpha: float = ALPHA) -> float:
     """The smallest difference of means the test detects with power `target`: NaN below 2 seeds a
     side, and NaN when neither side varies at all (every episode of every seed the same outcome,
-    e.g. all failures), where the records give no estimate of the noise rather than none."""
+    e.g. all failures): there the records estimate no noise at all, which is no estimate of it."""
     if n_x < 2 or n_y < 2:
         return math.nan
     se = math.sqrt(se2_x + se2_y)
