@@ -57,7 +57,7 @@ from harness.report.rliable_sections import (
     profiles_section,
     steps_to_threshold_table,
 )
-from harness.report.sensitivity import sensitivity_section
+from harness.report.sensitivity import sensitivity_points, sensitivity_section
 from harness.report.statistics import Estimate
 
 RESULTS_COLUMNS = ["item", "task", "method", "versus", "metric", "x", "value", "ci_low", "ci_high", "n_seeds"]
@@ -220,18 +220,19 @@ def build_report(opts: ReportOptions) -> Report:
     main_evals = of_main_rows(records.evals, main)
     scores = success_scores(main)
     stats = TaskStats(scores, opts.reps)
+    sensitivity = sensitivity_points(records.runs, records.configs, opts.reps)  # the Sensitivity section's points, and the claims'
 
     with marking(verdicts):  # methods not shown to learn: a dagger on every label, the index says why
         headline_section(report, main, main_evals, opts)
         detectable_sections(report, main, opts)
         paper_tables(report, main, scores, stats, opts, paper)
         if paper is not None:
-            claims_sections(report, records, main, opts, paper)
+            claims_sections(report, sensitivity, main, opts, paper)
         rliable_and_curves(report, main, main_evals, scores, stats, opts)
         online_phase_section(report, main, main_evals, of_main_rows(records.online, main), opts)
         choice_usage_section(report, of_main_rows(records.usage, main))
         reference_curves_section(report, main, main_evals, curves)
-        sensitivity_section(report, records, opts)
+        sensitivity_section(report, sensitivity, opts)
         report.files["results.csv"] = results_csv(report.rows)
         report.files["index.md"] = index_markdown(report, records, opts, budget).encode()
     return report

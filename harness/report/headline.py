@@ -24,7 +24,7 @@ import pandas as pd
 from harness.report.layout import base_method, method_label, method_label_tex, method_order, task_label, task_order
 from harness.report.model import Report, ReportOptions
 from harness.report.online_gain import gain_estimate, online_gains
-from harness.report.statistics import Estimate, interval_estimates, iqm, probability_of_improvement
+from harness.report.statistics import Estimate, interval_estimates, iqm, probability_of_improvement, side_of_half
 from harness.report.tables import Column, Note, Row, Table, TextCell
 
 SECTION = "Headline: does E²DT beat DT?"
@@ -42,16 +42,11 @@ def iqm_difference(scores_x: np.ndarray, scores_y: np.ndarray, reps: int) -> Est
 
 
 def verdict(p: Estimate) -> str:
-    if not p.has_ci:
-        return "no detectable difference (too few seeds for a CI)"
-    if p.low > 0.5:
-        return "E²DT beats DT"
-    if p.high < 0.5:
-        return "DT beats E²DT"
-    return "no detectable difference"
+    return {None: "no detectable difference (too few seeds for a CI)", "above": "E²DT beats DT", "below": "DT beats E²DT", "contains": "no detectable difference"}[side_of_half(p)]
 
 
-def _interval(est: Estimate, decimals: int, signed: bool = False) -> str:
+def interval_text(est: Estimate, decimals: int, signed: bool = False) -> str:
+    """An estimate as "value [low, high]" (the value alone without a CI)."""
     fmt = f"{{:{'+' if signed else ''}.{decimals}f}}"
     text = fmt.format(est.value)
     return text + (f" [{fmt.format(est.low)}, {fmt.format(est.high)}]" if est.has_ci else "")
@@ -60,7 +55,7 @@ def _interval(est: Estimate, decimals: int, signed: bool = False) -> str:
 def _gain_cell(est: Estimate | None) -> TextCell | None:
     if est is None:
         return None
-    text = _interval(est, 1, signed=True)
+    text = interval_text(est, 1, signed=True)
     return TextCell(text, text)
 
 
@@ -100,8 +95,8 @@ def headline_section(report: Report, main: pd.DataFrame, evals: pd.DataFrame, op
         rows.append(Row(key, label, label_tex))
         cells[(key, "seeds")] = TextCell(f"{ours.size} / {dt.size}", f"{ours.size} / {dt.size}")
         cells[(key, "means")] = TextCell(f"{100 * ours.mean():.1f} / {100 * dt.mean():.1f}", f"{100 * ours.mean():.1f} / {100 * dt.mean():.1f}")
-        cells[(key, "iqm_diff")] = TextCell(_interval(diff.scaled(100.0), 1, signed=True), _interval(diff.scaled(100.0), 1, signed=True))
-        cells[(key, "p_improvement")] = TextCell(_interval(p, 2), _interval(p, 2))
+        cells[(key, "iqm_diff")] = TextCell(interval_text(diff.scaled(100.0), 1, signed=True), interval_text(diff.scaled(100.0), 1, signed=True))
+        cells[(key, "p_improvement")] = TextCell(interval_text(p, 2), interval_text(p, 2))
         cells[(key, "verdict")] = TextCell(f"**{said}**", said.replace("²", "$^{2}$"))
         cells[(key, "gain_ours")] = _gain_cell(gain)
         cells[(key, "gain_dt")] = _gain_cell(dt_gain)

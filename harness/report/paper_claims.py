@@ -46,13 +46,13 @@ import numpy as np
 import pandas as pd
 
 from harness.report.detectable import arm_variance
+from harness.report.headline import interval_text
 from harness.report.layout import ABLATION_TASK, MANISKILL, MANISKILL_STAND_INS, TABLE_I, TABLE_II, method_label, method_label_tex
 from harness.report.model import Report, ReportOptions
 from harness.report.paper_values import PaperValue, lookup
 from harness.report.power import minimum_detectable_effect
-from harness.report.records import Records
-from harness.report.sensitivity import sensitivity_points
-from harness.report.statistics import Estimate, probability_of_improvement
+from harness.report.sensitivity import SensitivityData
+from harness.report.statistics import Estimate, probability_of_improvement, side_of_half
 from harness.report.tables import Column, Note, Row, Table, TextCell, escape_latex
 
 SECTION = "Which of the paper's claims reproduce"
@@ -159,14 +159,7 @@ def judge(claim: Claim, main: pd.DataFrame, reps: int) -> Judged:
     if claim.metric == "success_pct" and n_better >= 2 and n_worse >= 2:
         arms = [arm_variance(side, reps) for side in sides]
         mde = 100.0 * minimum_detectable_effect(arms[0][3], arms[0][0], arms[1][3], arms[1][0])
-    if not p.has_ci:
-        verdict = "too few seeds"
-    elif p.low > 0.5:
-        verdict = "reproduces"
-    elif p.high < 0.5:
-        verdict = "reversed"
-    else:
-        verdict = "not detected"
+    verdict = {None: "too few seeds", "above": "reproduces", "below": "reversed", "contains": "not detected"}[side_of_half(p)]
     return Judged(claim, verdict, n_better, n_worse, *means, p, mde)
 
 
@@ -194,7 +187,7 @@ def judge_statement(param: str, text: str, runs_at: dict[float, list[float]] | N
         return Statement(param, text, "too few seeds", inside)
     for a, b in combinations(sorted(inside), 2):
         p = probability_of_improvement(np.array(inside[b]).reshape(-1, 1), np.array(inside[a]).reshape(-1, 1), reps)
-        if p.low > 0.5 or p.high < 0.5:
+        if side_of_half(p) in ("above", "below"):
             return Statement(param, text, f"does not hold: {a:g} and {b:g} differ, P({b:g} better) = {p.value:.2f} [{p.low:.2f}, {p.high:.2f}]", inside)
     return Statement(param, text, "holds", inside)
 
@@ -219,8 +212,8 @@ def _claim_row(key: str, claim: Claim) -> Row:
     return Row(key, md, tex)
 
 
-def claims_sections(report: Report, records: Records, main: pd.DataFrame, opts: ReportOptions, paper: list[PaperValue]) -> None:
-    """`records`: every run (the sweep's points); `main`: the main-table runs (default variants under their names)."""
+def claims_sections(report: Report, sensitivity: SensitivityData, main: pd.DataFrame, opts: ReportOptions, paper: list[PaperValue]) -> None:
+    """`sensitivity`: the Sensitivity section's points; `main`: the main-table runs (default variants under their names)."""
     claims = [on_stand_in(c, main) for c in paper_claims(paper)]
     claims = [c for c in claims if (opts.tasks is None or c.task in opts.tasks) and (opts.methods is None or {c.better, c.worse} <= set(opts.methods))]
     if not claims:
@@ -234,7 +227,7 @@ def claims_sections(report: Report, records: Records, main: pd.DataFrame, opts: 
         decimals = 2 if c.metric == "diversity" else 1
         paper_text = "—" if c.paper_better is None else f"{_number(c.paper_better, decimals)} vs {_number(c.paper_worse, decimals)}"
         ours_text = f"{_number(j.mean_better, decimals)} vs {_number(j.mean_worse, decimals)}"
-        p_text = "—" if j.p is None else (f"{j.p.value:.2f} [{j.p.low:.2f}, {j.p.high:.2f}]" if j.p.has_ci else f"{j.p.value:.2f}")
+        p_text = "—" if j.p is None else interval_text(j.p, 2)
         cells[(key, "paper")] = TextCell(paper_text, _tex(paper_text))
         cells[(key, "ours")] = TextCell(ours_text, _tex(ours_text))
         cells[(key, "seeds")] = TextCell(f"{j.n_better} / {j.n_worse}", f"{j.n_better} / {j.n_worse}")
@@ -244,7 +237,7 @@ def claims_sections(report: Report, records: Records, main: pd.DataFrame, opts: 
         versus = f"{c.worse}:{c.metric}"
         report.result("paper_claims", c.task, c.better, "probability_better", j.p, n=min(j.n_better, j.n_worse) if j.p is None else None, versus=versus)
         report.result("paper_claims", c.task, c.better, "mde_points_80_power", value=j.mde, n=min(j.n_better, j.n_worse), versus=versus)
-    sweep = sensitivity_points(records.runs, records.configs, opts.reps).runs_at.get(ABLATION_TASK, {}) if opts.tasks is None or ABLATION_TASK in opts.tasks else {}
+    sweep = sensitivity.runs_at.get(ABLATION_TASK, {}) if opts.tasks is None or ABLATION_TASK in opts.tasks else {}
     statements = [judge_statement(param, text, sweep.get(param), opts.reps) for param, text in SENSITIVITY_STATEMENTS]
     for st in statements:
         key = f"sensitivity/{st.param}"

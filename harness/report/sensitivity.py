@@ -30,7 +30,6 @@ import pandas as pd
 from harness.report import figures
 from harness.report.layout import method_label
 from harness.report.model import Entry, Report, ReportOptions
-from harness.report.records import Records
 from harness.report.statistics import Estimate, mean_estimate
 from harness.report.tables import Column, Note, Row, Table, TextCell, escape_latex, escape_markdown
 
@@ -173,10 +172,9 @@ def optuna_importances(sweeps_dir: Path) -> Importances:
     return Importances(rows, name, message)
 
 
-def sensitivity_section(report: Report, records: Records, opts: ReportOptions) -> None:
-    """The report's Sensitivity section: a table and a figure per task, Optuna importances."""
+def sensitivity_section(report: Report, data: SensitivityData, opts: ReportOptions) -> None:
+    """The report's Sensitivity section from `sensitivity_points`: a table and a figure per task, Optuna importances."""
     section = "Sensitivity"
-    data = sensitivity_points(records.runs, records.configs, opts.reps)
     if data.sweep_runs == 0:
         report.notes.append(f"Sensitivity: no e2dt runs with overrides of {', '.join(SENSITIVITY_PARAMS)} were found, so there is no sensitivity section.")
     else:

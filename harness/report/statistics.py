@@ -167,6 +167,14 @@ def performance_profile(scores: np.ndarray, taus: np.ndarray, reps: int = DEFAUL
     return np.asarray(profiles["x"], dtype=float), np.asarray(cis["x"][0], dtype=float), np.asarray(cis["x"][1], dtype=float)
 
 
+def side_of_half(p: Estimate) -> str | None:
+    """Where a probability's CI lies against 0.5: "above", "below", "contains", or None without a CI
+    (the one rule of every verdict on a probability of improvement: headline, claims, statements)."""
+    if not p.has_ci:
+        return None
+    return "above" if p.low > 0.5 else "below" if p.high < 0.5 else "contains"
+
+
 def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray, reps: int = DEFAULT_REPS) -> Estimate:
     """P(X > Y) averaged over tasks (rliable's metric), CI by the stratified independent bootstrap."""
     n = int(min(scores_x.shape[0], scores_y.shape[0]))
