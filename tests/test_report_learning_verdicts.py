@@ -57,13 +57,52 @@ def test_without_a_verdict_against_it_a_method_is_labelled_as_before(records, tm
     assert "| HER |" in report.files["tables/table1_robosuite.md"].decode()
 
 
+def test_a_verdict_with_when_speaks_only_for_the_rows_whose_runs_meet_it(tmp_path):
+    """maple not shown to learn, but shown with the semi-MDP reward at >= 0.3 updates a step: the
+    default row (reward `last`) and a variant under the bound keep the dagger, the variant that
+    meets both values loses it, and the index names the verdict of the marked rows only."""
+    results = tmp_path / "records"
+    runs = {  # variant overrides -> the resolved config its runs record
+        (): {"primitive_reward": "last", "updates_per_env_step": 1.0},
+        (("primitive_reward", "smdp"),): {"primitive_reward": "smdp", "updates_per_env_step": 0.03},
+        (("primitive_reward", "smdp"), ("updates_per_env_step", 0.3)): {"primitive_reward": "smdp", "updates_per_env_step": 0.3},
+    }
+    for overrides, config in runs.items():
+        for seed in (0, 1):
+            write_run(results, "maple", "lift", seed, (0.0, 0.1, 0.2), overrides=dict(overrides), config=config)
+    verdicts = [
+        {"method": "maple", "shown_to_learn": False, "why": "its choice collapses", "see": "reports/credibility/README.md"},
+        {"method": "maple", "shown_to_learn": True, "when": {"primitive_reward": "smdp", "updates_per_env_step": ">= 0.3"}, "why": "it lifts", "see": "reports/credibility/README.md"},
+    ]
+    report = build_report(ReportOptions(results=results, out=tmp_path / "out", reps=200, variants=True, learning_verdicts=_file(tmp_path, verdicts)))
+    table = report.files["tables/other_tasks.md"].decode()
+    assert "| MAPLE† |" in table
+    assert "| MAPLE† (primitive_reward=smdp) |" in table
+    assert "| MAPLE (primitive_reward=smdp,updates_per_env_step=0.3) |" in table
+    index = report.files["index.md"].decode()
+    assert "- **MAPLE†: not shown to learn** in this harness: its choice collapses (reports/credibility/README.md)" in index
+    assert "it lifts" not in index
+
+
+def test_a_not_shown_verdict_with_when_names_its_configuration_on_the_index(tmp_path):
+    results = tmp_path / "records"
+    for seed in (0, 1):
+        write_run(results, "maple", "lift", seed, (0.0, 0.0, 0.0), config={"primitive_reward": "last"})
+    verdicts = [{"method": "maple", "shown_to_learn": False, "when": {"primitive_reward": "last"}, "why": "atomic only", "see": "x.md"}]
+    report = build_report(ReportOptions(results=results, out=tmp_path / "out", reps=200, learning_verdicts=_file(tmp_path, verdicts)))
+    assert "- **MAPLE† (primitive_reward=last): not shown to learn** in this harness: atomic only (x.md)" in report.files["index.md"].decode()
+    assert "| MAPLE† |" in report.files["tables/other_tasks.md"].decode()
+
+
 @pytest.mark.parametrize(
     ("entries", "message"),
     [
         ({"method": "her"}, "give a list of entries (method, shown_to_learn, why, see)"),
         ([{"method": "her", "shown_to_learn": False}], "entry 0 has ['method', 'shown_to_learn']; give exactly ['method', 'see', 'shown_to_learn', 'why']"),
         ([dict(VERDICTS[0], shown_to_learn="no")], "entry 0 (her): shown_to_learn is 'no'; give true or false"),
-        ([VERDICTS[0], VERDICTS[0]], "a method is listed twice (her)"),
+        ([VERDICTS[0], VERDICTS[0]], "a method is listed twice with the same when (her)"),
+        ([dict(VERDICTS[0], when="smdp")], "entry 0 (her): when is 'smdp'; give a mapping of config keys to values"),
+        ([dict(VERDICTS[0], when={"updates_per_env_step": ">= lots"})], "entry 0 (her): when.updates_per_env_step is '>= lots'; a bound is '>= <number>' or '<= <number>'"),
     ],
 )
 def test_a_bad_verdicts_file_is_one_line(entries, message, tmp_path):

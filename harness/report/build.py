@@ -46,7 +46,7 @@ from harness.report.online_phase import online_phase_section
 from harness.report.paper_claims import claims_sections
 from harness.report.paper_tables import ablation_table, rows_for, suite_table
 from harness.report.paper_values import default_paper_values_file, load_paper_values
-from harness.report.records import filter_records, load_records
+from harness.report.records import Records, filter_records, load_records
 from harness.report.reference_curves import load_reference_curves, reference_curves_section
 from harness.report.rliable_sections import (
     aggregates_section,
@@ -107,6 +107,16 @@ def main_rows(runs: pd.DataFrame, variants: bool) -> pd.DataFrame:
     named = [m if v == "default" else variant_row_name(m, json.loads(o)) for m, v, o in zip(runs["method"], runs["variant"], runs["overrides"], strict=True)]
     runs["method"] = named
     return runs
+
+
+def row_configs(records: Records) -> dict[str, list[dict]]:
+    """Each report row name (method, or method[key=value,...] for a `--set` variant) -> its runs'
+    resolved configs: what a learning verdict's `when` is met by (learning_verdicts.py)."""
+    named = main_rows(records.runs, variants=True)
+    configs: dict[str, list[dict]] = {}
+    for run_id, name in zip(named["run_id"], named["method"], strict=True):
+        configs.setdefault(name, []).append(records.configs.get(run_id, {}))
+    return configs
 
 
 def of_main_rows(frame: pd.DataFrame, main: pd.DataFrame) -> pd.DataFrame:
@@ -222,7 +232,7 @@ def build_report(opts: ReportOptions) -> Report:
     stats = TaskStats(scores, opts.reps)
     sensitivity = sensitivity_points(records.runs, records.configs, opts.reps)  # the Sensitivity section's points, and the claims'
 
-    with marking(verdicts):  # methods not shown to learn: a dagger on every label, the index says why
+    with marking(verdicts, row_configs(records)):  # rows not shown to learn: a dagger on every label, the index says why
         headline_section(report, main, main_evals, opts)
         detectable_sections(report, main, opts)
         paper_tables(report, main, scores, stats, opts, paper)

@@ -4,8 +4,8 @@ saying what it shows. Nothing on it depends on the clock or the host."""
 
 from __future__ import annotations
 
-from harness.report.layout import method_label, method_order, task_order
-from harness.report.learning_verdicts import named_unproven
+from harness.report.layout import method_label, method_order, plain_method_label, task_order
+from harness.report.learning_verdicts import MARK, named_unproven, when_text
 from harness.report.model import Report, ReportOptions, format_seeds
 from harness.report.records import Records
 from harness.report.statistics import BOOTSTRAP_SEED
@@ -53,7 +53,11 @@ def _runs_found(records: Records, opts: ReportOptions) -> list[str]:
 
 def _not_shown_to_learn() -> list[str]:
     """A bullet per method not shown to learn that the report named (learning_verdicts.py)."""
-    return [f"- **{escape_markdown(method_label(v.method))}: not shown to learn** in this harness: {escape_markdown(v.why)} ({escape_markdown(v.see)})" for v in named_unproven()]
+    bullets = []
+    for v in named_unproven():
+        label = plain_method_label(v.method) + MARK + (f" ({when_text(v)})" if v.when else "")
+        bullets.append(f"- **{escape_markdown(label)}: not shown to learn** in this harness: {escape_markdown(v.why)} ({escape_markdown(v.see)})")
+    return bullets
 
 
 def index_markdown(report: Report, records: Records, opts: ReportOptions, budget: str) -> str:

@@ -172,10 +172,15 @@ def _variant_suffix(method: str) -> str:
 
 
 def method_label(method: str) -> str:
-    """The paper's label (a variant's --set values after it); a dagger on a method not shown to
-    learn (learning_verdicts.py)."""
+    """The paper's label (a variant's --set values after it); a dagger on a row whose learning
+    verdict is not shown to learn (learning_verdicts.py)."""
     base = base_method(method)
-    return _METHOD_LABELS.get(base, (base, ""))[0] + mark_of(base) + _variant_suffix(method)
+    return plain_method_label(base) + mark_of(base, method) + _variant_suffix(method)
+
+
+def plain_method_label(method: str) -> str:
+    """The paper's label of a method name (no variant, no mark)."""
+    return _METHOD_LABELS.get(method, (method, ""))[0]
 
 
 def method_label_tex(method: str) -> str:
@@ -183,7 +188,7 @@ def method_label_tex(method: str) -> str:
 
     base = base_method(method)
     label = _METHOD_LABELS.get(base)
-    return (label[1] if label else escape_latex(base)) + (r"$^\dagger$" if mark_of(base) else "") + escape_latex(_variant_suffix(method))
+    return (label[1] if label else escape_latex(base)) + (r"$^\dagger$" if mark_of(base, method) else "") + escape_latex(_variant_suffix(method))
 
 
 def task_label(task: str) -> str:

@@ -13,15 +13,35 @@ method:
 A method with `shown_to_learn: false` is labelled with a dagger (HER†) wherever the report
 names it, and the index page says, for each marked method it named, why. Methods the file does
 not list, or lists as shown to learn, are labelled as before.
+
+A verdict may hold for some configurations of a method only: `when` names the config values
+(config.json's resolved "config") the runs it judges had; a number's bound is written ">= x" or
+"<= x":
+
+    - method: maple
+      shown_to_learn: false
+      why: ...                      # every maple configuration the next entry does not cover
+      see: reports/credibility/README.md
+    - method: maple
+      shown_to_learn: true
+      when: {primitive_reward: smdp, updates_per_env_step: ">= 0.3"}
+      why: ...
+      see: reports/credibility/README.md
+
+A report row (a method, or a `--variants` row of it) takes the verdict whose `when` every one of
+its runs' configs meets, the one naming the most values where several do, else the method's
+entry without `when`; so the same method can be marked in one row and not in another.
 """
 
 from __future__ import annotations
 
 import contextvars
+import json
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -30,6 +50,7 @@ from harness.errors import UserError
 DEFAULT_FILE = Path(__file__).resolve().parents[2] / "reports" / "credibility" / "verdicts.yaml"
 MARK = "†"
 _KEYS = {"method", "shown_to_learn", "why", "see"}
+_BOUNDS = (">=", "<=")
 
 
 @dataclass(frozen=True)
@@ -38,6 +59,32 @@ class LearningVerdict:
     shown_to_learn: bool
     why: str
     see: str
+    when: dict[str, Any] = field(default_factory=dict)  # the config values of the runs it judges; {}: any run of the method
+
+    def judges(self, config: dict[str, Any]) -> bool:
+        """Whether a run with this resolved config is one this verdict speaks for."""
+        return all(_meets(config.get(key), wanted) for key, wanted in self.when.items())
+
+
+def _meets(value: Any, wanted: Any) -> bool:
+    if isinstance(wanted, str) and wanted.startswith(_BOUNDS):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return False
+        bound = float(wanted[2:])
+        return value >= bound if wanted.startswith(">=") else value <= bound
+    return value == wanted
+
+
+def _check_when(path: Path, i: int, method: str, when: Any) -> dict[str, Any]:
+    if not isinstance(when, dict) or not when:
+        raise UserError(f"{path}: entry {i} ({method}): when is {when!r}; give a mapping of config keys to values, e.g. {{primitive_reward: smdp}}")
+    for key, wanted in when.items():
+        if isinstance(wanted, str) and wanted.startswith(_BOUNDS):
+            try:
+                float(wanted[2:])
+            except ValueError:
+                raise UserError(f"{path}: entry {i} ({method}): when.{key} is {wanted!r}; a bound is '>= <number>' or '<= <number>'") from None
+    return dict(when)
 
 
 def load_learning_verdicts(path: Path | None) -> list[LearningVerdict]:
@@ -56,47 +103,76 @@ def load_learning_verdicts(path: Path | None) -> list[LearningVerdict]:
         raise UserError(f"{path}: give a list of entries (method, shown_to_learn, why, see)")
     verdicts = []
     for i, entry in enumerate(raw):
-        if not isinstance(entry, dict) or set(entry) != _KEYS:
+        if not isinstance(entry, dict) or set(entry) - {"when"} != _KEYS:
             got = sorted(entry) if isinstance(entry, dict) else type(entry).__name__
-            raise UserError(f"{path}: entry {i} has {got}; give exactly {sorted(_KEYS)}")
+            raise UserError(f"{path}: entry {i} has {got}; give exactly {sorted(_KEYS)} (and optionally when)")
         if not isinstance(entry["shown_to_learn"], bool):
             raise UserError(f"{path}: entry {i} ({entry['method']}): shown_to_learn is {entry['shown_to_learn']!r}; give true or false")
-        verdicts.append(LearningVerdict(str(entry["method"]), entry["shown_to_learn"], str(entry["why"]).strip(), str(entry["see"])))
-    methods = [v.method for v in verdicts]
-    if len(set(methods)) != len(methods):
-        raise UserError(f"{path}: a method is listed twice ({', '.join(sorted({m for m in methods if methods.count(m) > 1}))})")
+        when = _check_when(path, i, entry["method"], entry["when"]) if "when" in entry else {}
+        verdicts.append(LearningVerdict(str(entry["method"]), entry["shown_to_learn"], str(entry["why"]).strip(), str(entry["see"]), when))
+    keys = [_key(v) for v in verdicts]
+    if len(set(keys)) != len(keys):
+        twice = sorted({k[0] for k in keys if keys.count(k) > 1})
+        raise UserError(f"{path}: a method is listed twice with the same when ({', '.join(twice)})")
     return verdicts
+
+
+def _key(verdict: LearningVerdict) -> tuple[str, str]:
+    return verdict.method, json.dumps(verdict.when, sort_keys=True)
 
 
 @dataclass
 class _Marks:
-    not_shown: dict[str, LearningVerdict]
-    named: set[str]  # the marked methods the report has labelled so far
+    by_method: dict[str, list[LearningVerdict]]
+    configs: dict[str, list[dict[str, Any]]]  # report row name (method[key=value,...]) -> its runs' resolved configs
+    named: dict[tuple[str, str], LearningVerdict]  # the not-shown verdicts the report has labelled a row with so far
 
 
 _MARKS: contextvars.ContextVar[_Marks | None] = contextvars.ContextVar("learning_marks", default=None)
 
 
 @contextmanager
-def marking(verdicts: list[LearningVerdict]) -> Iterator[None]:
-    """While the report renders: methods not shown to learn carry MARK in their labels."""
-    token = _MARKS.set(_Marks({v.method: v for v in verdicts if not v.shown_to_learn}, set()))
+def marking(verdicts: list[LearningVerdict], configs: dict[str, list[dict[str, Any]]] | None = None) -> Iterator[None]:
+    """While the report renders: rows whose verdict is not shown to learn carry MARK in their
+    labels. `configs`: each row name's runs' resolved configs (what a verdict's `when` is met by)."""
+    by_method: dict[str, list[LearningVerdict]] = {}
+    for verdict in verdicts:
+        by_method.setdefault(verdict.method, []).append(verdict)
+    token = _MARKS.set(_Marks(by_method, configs or {}, {}))
     try:
         yield
     finally:
         _MARKS.reset(token)
 
 
-def mark_of(method: str) -> str:
-    """MARK for a method not shown to learn (noting that the report named it), else ""."""
+def verdict_for(method: str, row: str, marks: _Marks) -> LearningVerdict | None:
+    """The verdict that speaks for a report row of `method` (row: its name, method[key=value,...])."""
+    entries = marks.by_method.get(method, [])
+    configs = marks.configs.get(row, [])
+    met = [v for v in entries if v.when and configs and all(v.judges(c) for c in configs)]
+    if met:
+        return max(met, key=lambda v: len(v.when))
+    return next((v for v in entries if not v.when), None)
+
+
+def mark_of(method: str, row: str | None = None) -> str:
+    """MARK for a row of a method not shown to learn (noting that the report named it), else ""."""
     marks = _MARKS.get()
-    if marks is None or method not in marks.not_shown:
+    if marks is None:
         return ""
-    marks.named.add(method)
+    verdict = verdict_for(method, row or method, marks)
+    if verdict is None or verdict.shown_to_learn:
+        return ""
+    marks.named[_key(verdict)] = verdict
     return MARK
 
 
 def named_unproven() -> list[LearningVerdict]:
-    """The marked methods the report has named, in name order."""
+    """The not-shown verdicts the report has labelled a row with, in name order."""
     marks = _MARKS.get()
-    return [] if marks is None else [marks.not_shown[m] for m in sorted(marks.named)]
+    return [] if marks is None else [marks.named[k] for k in sorted(marks.named)]
+
+
+def when_text(verdict: LearningVerdict) -> str:
+    """`primitive_reward=last, ...`: the configurations a verdict speaks for ("" for every one)."""
+    return ", ".join(f"{key} {value}" if isinstance(value, str) and value.startswith(_BOUNDS) else f"{key}={value}" for key, value in sorted(verdict.when.items()))
