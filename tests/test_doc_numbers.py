@@ -302,20 +302,22 @@ def test_online_readme_arm_noise_table_matches_its_records():
 
 
 @pytest.mark.parametrize(
-    ("method", "variant", "heading"),
+    ("method", "variant", "heading", "seed"),
     [
-        ("sac", "default", "## SAC on lift"),
-        ("her", "default", "## HER on lift"),
-        ("maple", "default", "### MAPLE as MAPLE sets it up"),
-        ("maple", "set-e1d56a50b6", "### MAPLE, the sum of its steps' rewards"),
-        ("maple", "set-2c9d21d75c", "### MAPLE with its early exploration target"),
-        ("maple", "set-4f7b2bf142", "### MAPLE with the semi-MDP reward"),
+        ("sac", "default", "## SAC on lift", 0),
+        ("her", "default", "## HER on lift", 0),
+        ("maple", "default", "### MAPLE as MAPLE sets it up", 0),
+        ("maple", "set-e1d56a50b6", "### MAPLE, the sum of its steps' rewards", 0),
+        ("maple", "set-2c9d21d75c", "### MAPLE with its early exploration target", 0),
+        ("maple", "set-4f7b2bf142", "### MAPLE with the semi-MDP reward (", 0),
+        ("maple", "set-e4cf403e62", "### MAPLE with the semi-MDP reward at 10×", 0),
+        ("maple", "set-e4cf403e62", "#### Seed 1", 1),
     ],
 )
-def test_credibility_readme_tables_match_their_records(method, variant, heading):
+def test_credibility_readme_tables_match_their_records(method, variant, heading, seed):
     """reports/credibility/README.md, each credibility run's section: every evaluation of the run
     (env steps, success_once, return, max stage) and its wall."""
-    run = REPO / f"reports/credibility/records/credibility/lift/{method}/{variant}/seed0"
+    run = REPO / f"reports/credibility/records/credibility/lift/{method}/{variant}/seed{seed}"
     lines = (REPO / "reports/credibility/README.md").read_text(encoding="utf-8").splitlines()
     section = lines[next(i for i, line in enumerate(lines) if line.startswith(heading)) :]
     header = "| env steps | success_once (20 episodes) |"

@@ -4,13 +4,14 @@ defaults:
   hidden: [256, 256]           # actor (task and parameter heads) and critic hidden layers
   learning_rate: 0.0003
   batch_size: 256
-  gamma: 0.99                  # per primitive (one high-level step); per low-level step under primitive_reward: smdp
+  gamma: 0.99                  # per low-level step under primitive_reward: smdp (the default); per primitive (one high-level step) under last and sum
   tau: 0.005
   init_alpha: 1.0              # both temperatures start here
   task_entropy_scale: 0.5      # target entropy of the primitive choice: 0.5 * log K
   affordance_penalty: 15.0     # lambda_aff: MAPLE's aff_penalty_fac (scripts/train.py)
   reward_scale: 5.0            # multiplies the task's shaped reward (robosuite: [0, 1] a step), as MAPLE's env reward_scale 5: the penalty is 3x the best step
-  primitive_reward: last       # a primitive's task reward: last (its last low-level step's, MAPLE's), sum (over its steps) or smdp (discounted over its steps, next state discounted gamma^steps)
+  primitive_reward: smdp       # a primitive's task reward: smdp (discounted over its steps, next state discounted gamma^steps), last (its last low-level step's, MAPLE's) or sum (over its steps);
+                               # smdp since 2026-12-24: under this harness's horizon in low-level steps `last` pays short primitives per decision and the choice collapses to atomic (reports/credibility/README.md, MAPLE)
   updates_per_env_step: 1.0    # gradient steps per low-level env step a primitive spent (sac: 1)
   random_primitives: 50        # warm-up: uniform primitives and parameters, no updates before it ends
   offline_logs: atomic         # atomic: the shared logs enter the replay as atomic primitives; none
@@ -36,9 +37,10 @@ budgets:
     tau: 0.001
     random_primitives: 1000
   credibility:                 # issue 32's check that it learns (reports/credibility/PLAN.md, 3): from scratch, MAPLE's
-    # own warm-up and update ratio (scripts/train.py: 0.33 updates a primitive, ~0.03 a low-level step)
+    # own warm-up (scripts/train.py) and 10x its update ratio (0.33 updates a primitive, ~0.03 a low-level step):
+    # at 0.03 the 100,000 steps leave 1,642 updates after the warm-up and no evaluation lifts; at 0.3 two seeds do
     hidden: [256, 256]
     batch_size: 256
     random_primitives: 3000
-    updates_per_env_step: 0.03
+    updates_per_env_step: 0.3
     offline_logs: none

@@ -15,7 +15,8 @@ A primitive's reward is `reward_scale * r - affordance_penalty * (1 - score)`: r
 shaped reward after the primitive's last low-level step (`primitive_reward: last`, MAPLE's), the
 sum of its low-level steps' rewards (`sum`), or their discounted sum r_0 + g r_1 + ... + g^(n-1)
 r_(n-1) with the next state discounted by g^n (`smdp`: the semi-MDP return, g = gamma per
-low-level step, so a primitive's value does not depend on how many steps it takes), score its affordance
+low-level step, so a primitive's value does not depend on how many steps it takes; the default),
+score its affordance
 (methods/maple/affordance.py) at the keypoints read when it starts. Episodes end at the task's
 horizon (truncation: bootstrapped). Per evaluation, selection.csv gets the primitive usage
 histogram of the evaluation episodes (`eval_<primitive>`, fractions of the primitives chosen)

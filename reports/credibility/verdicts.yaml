@@ -1,6 +1,7 @@
 # The RL baselines' credibility verdicts (issue 32, item 1), read by `harness report` (default
 # --learning-verdicts): a method with shown_to_learn: false carries a dagger wherever a report
-# names it, and the index page gives its `why`. Each verdict is a credibility run's, README.md here.
+# names it, and the index page gives its `why`. Each verdict is a credibility run's, README.md here; one with
+# `when` speaks only for runs whose config has those values (harness/report/learning_verdicts.py).
 - method: sac
   shown_to_learn: true
   why: on lift from scratch (credibility budget, seed 0) it learns as rlkit's SAC did to 60,000 env steps, a first lift at 20,000 env steps, then levels off at the reference's lowest seeds
@@ -11,5 +12,10 @@
   see: reports/credibility/README.md
 - method: maple
   shown_to_learn: false
-  why: on lift from scratch (credibility budget, seed 0) no evaluation succeeds in 100,000 env steps in four set-ups; with MAPLE's per-primitive reward and this harness's low-level horizon its choice collapses to the shortest primitive (atomic), with the reward summed or semi-MDP to push, and at MAPLE's update ratio the budget leaves 1,642 updates
+  why: on lift from scratch (credibility budget, seed 0) no evaluation succeeds in 100,000 env steps in four set-ups; with MAPLE's per-primitive reward (primitive_reward last, the default until 2026-12-24) and this harness's low-level horizon its choice collapses to the shortest primitive (atomic), with the reward summed or semi-MDP at MAPLE's update ratio (0.03 a low-level step, 1,642 updates) to push
+  see: reports/credibility/README.md
+- method: maple
+  shown_to_learn: true
+  when: {primitive_reward: smdp, updates_per_env_step: ">= 0.3"}
+  why: on lift from scratch (credibility budget, seeds 0 and 1) the semi-MDP reward at 0.3 updates a low-level step lifts, from 60,000 and 70,000 env steps, 0.15 and 0.20 at 100,000
   see: reports/credibility/README.md
