@@ -219,6 +219,44 @@ def test_the_backtest_predicts_each_run_from_the_runs_finished_before_it_started
     assert rows[-1] == f"  total over 3 runs: predicted {format_duration(total_predicted)}, measured {format_duration(total_measured)}, measured / predicted {total_measured / total_predicted:.2f}"
 
 
+def test_a_set_variant_is_an_arm_of_its_own_and_borrows_its_methods_profile(tmp_path, capsys):
+    """e2dt[is_exponent=0.5] (typed with .5: normalised to the report's row name) reads only the
+    runs recorded with that --set; with none of its own it is priced by e2dt's profile on the same
+    task, and the design's commands give it its own `harness run ... --set`."""
+    for seed, successes in enumerate(_expected_counts(*TRUTH["dt"], 6)):
+        _write_run(tmp_path, "dt", seed, successes)
+    for seed in range(3):
+        _write_run(tmp_path, "e2dt", seed, 8)
+    for seed, rate in enumerate((1.0, 0.9)):  # two runs of the variant, without a run profile
+        variant = RunSpec("e2dt", "nut_assembly", seed, "medium", (("is_exponent", 0.5),))
+        (tmp_path / variant.run_id).mkdir(parents=True)
+        (tmp_path / variant.run_id / "spec.json").write_text(json.dumps(variant.to_dict()))
+        (tmp_path / variant.run_id / "status.json").write_text(json.dumps({"state": "done"}))
+        (tmp_path / variant.run_id / "summary.json").write_text(json.dumps({"final_success_once": rate}))
+        (tmp_path / variant.run_id / "eval.csv").write_text(f"env_steps,success_once,episodes\n6000,{rate},20\n")
+    main(["plan", "--method", "dt,e2dt,e2dt[is_exponent=.5]", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--records", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "  e2dt on nut_assembly: mean 40.0%" in out
+    assert "  e2dt[is_exponent=0.5] on nut_assembly: mean 95.0%" in out  # its own runs only
+    offline, online, per_episode = PROFILE["e2dt"]
+    assert f"  e2dt[is_exponent=0.5] on nut_assembly: offline {format_duration(offline)}, online {format_duration(online)}, evaluation {per_episode:.1f} s an episode (3 runs; borrowed: none of its own, from e2dt on nut_assembly, its method without --set)" in out
+    line = next(row for row in out.splitlines() if row.startswith("to run it: "))
+    assert line.endswith("--workers 2")
+    assert "then harness run --method dt,e2dt --task nut_assembly --budget medium --seeds 0-" in line
+    assert "; harness run --method e2dt --task nut_assembly --budget medium --seeds 0-" in line and " --set is_exponent=0.5 --workers 2" in line
+
+
+def test_a_variant_names_commas_inside_its_brackets_and_a_bad_key_is_one_line(capsys, tmp_path):
+    from harness.plan.cli import _names
+
+    assert _names("dt, e2dt[H=20,eta=0.7],relo", "--method") == ["dt", "e2dt[H=20,eta=0.7]", "relo"]
+    for method, message in (("dt,e2dt[nope=1]", "--set nope: unknown key for method 'e2dt'"), ("dt,e2dt[]", "a variant is method[key=value,...]")):
+        with pytest.raises(SystemExit) as exited:
+            main(["plan", "--method", method, "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--records", str(tmp_path)])
+        err = capsys.readouterr().err.strip()
+        assert exited.value.code == 2 and message in err and "\n" not in err, err
+
+
 def test_the_reference_readme_backtest_is_what_the_command_prints_on_its_records(capsys, monkeypatch):
     """reports/reference/README.md, "Plan against measured": its block is `harness plan --backtest`'s
     output on reports/reference/records (fails when a run is added there and the block is not)."""
@@ -231,6 +269,6 @@ def test_the_reference_readme_backtest_is_what_the_command_prints_on_its_records
     end = next(i for i in range(start, len(lines)) if lines[i].startswith("      total over "))
     block = [line[4:] for line in lines[start : end + 1]]
     tasks = "nut_assembly,block_stack,door_open,pick_place"
-    main(["plan", "--method", "dt,e2dt,e2dt-quality-only,e2dt-diversity-only,relo,her", "--task", tasks, "--budget", "medium", "--effect", "0.15", "--workers", "2", "--records", "reports/reference/records", "--backtest"])
+    main(["plan", "--method", "dt,e2dt,e2dt[is_exponent=0.5],e2dt-quality-only,e2dt-diversity-only,relo,her", "--task", tasks, "--budget", "medium", "--effect", "0.15", "--workers", "2", "--records", "reports/reference/records", "--backtest"])
     out = capsys.readouterr().out.splitlines()
     assert out[out.index(block[0]) :] == block

@@ -37,7 +37,7 @@ ABLATION_TASKS = {"nut_assembly"}  # Table III's two ablations run on nut_assemb
 BACKTEST_ARGS = [
     "plan",
     "--method",
-    "dt,e2dt,e2dt-quality-only,e2dt-diversity-only,relo,her",
+    "dt,e2dt,e2dt[is_exponent=0.5],e2dt-quality-only,e2dt-diversity-only,relo,her",
     "--task",
     "nut_assembly,block_stack,door_open,pick_place",
     "--budget",

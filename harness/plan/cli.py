@@ -19,10 +19,33 @@ TABLE_ROWS = 8  # designs printed: the cheapest's neighbours among the seed coun
 
 
 def _names(text: str, option: str) -> list[str]:
-    names = list(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    """Comma-separated names; a comma inside a variant's brackets (`e2dt[H=20,eta=0.7]`) is its own."""
+    parts, depth, current = [], 0, ""
+    for char in text:
+        depth += {"[": 1, "]": -1}.get(char, 0)
+        if char == "," and depth == 0:
+            parts.append(current)
+            current = ""
+        else:
+            current += char
+    names = list(dict.fromkeys(n.strip() for n in [*parts, current] if n.strip()))
     if not names:
         raise UserError(f"{option} {text!r}: give at least one name")
     return names
+
+
+def arm_name(name: str) -> str:
+    """A --method name as the plan keys it: `method`, or a `--set` variant `method[key=value,...]`
+    (the report's row name) with its values type-checked and its keys sorted. UserError on a bad one."""
+    from harness.method_config import parse_overrides
+    from harness.plan.records import variant_name
+
+    if "[" not in name:
+        return name
+    method, _, rest = name.partition("[")
+    if not rest.endswith("]") or not rest[:-1].strip():
+        raise UserError(f"--method {name!r}: a variant is method[key=value,...], e.g. e2dt[is_exponent=0.5]")
+    return variant_name(method, dict(parse_overrides(method, [p for p in rest[:-1].split(",") if p.strip()])))
 
 
 def check_arguments(methods: list[str], tasks: list[str], budget: str, effect: float, workers: int, seeds: int | None = None) -> None:
@@ -32,7 +55,7 @@ def check_arguments(methods: list[str], tasks: list[str], budget: str, effect: f
 
     errors = UserErrors()
     for method in methods:
-        errors.check(get_method, method)
+        errors.check(get_method, method.partition("[")[0])
     for task in tasks:
         errors.check(get_task, task)
     errors.check(get_budget, budget)
@@ -67,6 +90,7 @@ def plan_command(
 
     methods, tasks = _names(method, "--method"), _names(task, "--task")
     check_arguments(methods, tasks, budget, effect, workers, seeds)
+    methods = list(dict.fromkeys(arm_name(m) for m in methods))
     profile = get_budget(budget)
     sources = list(records) if records else default_sources()
     calibrated = {task: get_budget(budget, get_task(task)) for task in tasks}  # the profile as each task calibrates it
@@ -141,7 +165,15 @@ def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, b
     how = "the fewest seeds, then episodes (no run profile to time them)" if math.isnan(best.wall_s) else f"about {format_duration(best.wall_s)} with {workers} worker(s)"
     lines.append(f"cheapest: {best.seeds} seeds x {best.episodes} final-evaluation episodes a run ({runs * best.seeds} runs), {how}")
     setting = f"final_eval_episodes: {best.episodes}" if best.episodes != eval_episodes else f"final_eval_episodes: null (its eval_episodes, {eval_episodes})"
-    lines.append(
-        f"to run it: {setting} in budgets.yaml's {budget} (a protocol change when it differs from the records'), then harness run --method {','.join(methods)} --task {','.join(tasks)} --budget {budget} --seeds 0-{best.seeds - 1} --workers {workers}"
-    )
+    lines.append(f"to run it: {setting} in budgets.yaml's {budget} (a protocol change when it differs from the records'), then " + "; ".join(run_commands(methods, tasks, budget, best.seeds, workers)))
     return lines
+
+
+def run_commands(methods: list[str], tasks: list[str], budget: str, seeds: int, workers: int) -> list[str]:
+    """The `harness run` commands of a design: the plain methods in one, each `--set` variant's in its own."""
+    groups: dict[str, list[str]] = {}
+    for name in methods:
+        method, _, rest = name.partition("[")
+        sets = "".join(f" --set {pair}" for pair in rest.rstrip("]").split(",")) if rest else ""
+        groups.setdefault(sets, []).append(method)
+    return [f"harness run --method {','.join(ms)} --task {','.join(tasks)} --budget {budget} --seeds 0-{seeds - 1}{sets} --workers {workers}" for sets, ms in groups.items()]

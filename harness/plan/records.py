@@ -3,7 +3,8 @@ episodes and where its wall time went.
 
 Sources are results folders tried in order (`harness plan --records`; by default `results`, then
 the committed reports' records, reports/reference/records first). Per method and task of the
-budget, the runs of the default variant (no `--set`) come from the FIRST source that has at
+budget, the runs of the default variant (no `--set`; a `--set` variant is an arm of its own,
+named method[key=value,...] as the report's rows are) come from the FIRST source that has at
 least two of them, so the variance of one code version is never mixed with another's (records
 of different reports can share run ids); the run profile from the first source with any run
 that has one. Only runs recorded under today's budget fields of their task count (config.json
@@ -31,6 +32,7 @@ import pandas as pd
 
 from harness.records.recorded_budget import field_differences
 from harness.records.store import RunFolder, RunStore
+from harness.report.layout import variant_row_name
 
 PLANNED_FIELDS = {"final_eval_episodes"}  # budget fields a run may differ in and still inform the plan
 
@@ -53,6 +55,11 @@ class PlanRun:
     @property
     def has_profile(self) -> bool:
         return not any(math.isnan(v) for v in (self.offline_s, self.online_s, self.eval_s_per_episode))
+
+
+def variant_name(method: str, overrides: dict[str, Any]) -> str:
+    """A run's arm name: its method, or for a `--set` variant method[key=value,...] (the report's row name)."""
+    return variant_row_name(method, overrides) if overrides else method
 
 
 def default_sources(reports: Path = Path("reports")) -> list[Path]:
@@ -97,21 +104,22 @@ def _run(folder: RunFolder, source: Path, method: str, task: str, seed: int) -> 
 
 
 def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], protocols: dict[str, dict[str, Any]]) -> tuple[list[PlanRun], list[tuple[str, str]]]:
-    """The finished default-variant runs of `budget` under `source` for these methods and tasks
+    """The finished runs of `budget` under `source` for these methods (or variants) and tasks
     that ran under today's budget fields of their task (`protocols`: task -> Budget.to_dict(),
     the profile as the task calibrates it); and (method, task) of each run recorded under other
     fields (a calibration since, an edited profile), which the plan does not use."""
     runs, other_protocol = [], []
     for folder in RunStore(source).finished():
         spec = folder.read_json(folder.spec_file) or {}
-        if spec.get("budget") != budget or spec.get("method") not in methods or spec.get("task") not in tasks or spec.get("overrides"):
+        name = variant_name(str(spec.get("method")), dict(spec.get("overrides") or {}))
+        if spec.get("budget") != budget or name not in methods or spec.get("task") not in tasks:
             continue
         recorded = (folder.read_json(folder.config_file) or {}).get("budget")
         differing = {key for key, _, _ in field_differences(recorded, protocols[str(spec["task"])])} if isinstance(recorded, dict) else set()
         if differing - PLANNED_FIELDS:
-            other_protocol.append((str(spec["method"]), str(spec["task"])))
+            other_protocol.append((name, str(spec["task"])))
             continue
-        run = _run(folder, source, str(spec["method"]), str(spec["task"]), int(spec["seed"]))
+        run = _run(folder, source, name, str(spec["task"]), int(spec["seed"]))
         if run is not None:
             runs.append(run)
     return runs, other_protocol

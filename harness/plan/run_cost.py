@@ -8,7 +8,8 @@ The per-run times are those recorded, with whatever ran beside them then (the re
 benchmark's: two runs at a time on 2 cores).
 
 An arm of the plan without a profile of its own borrows one (`borrow_missing`), so that a grid of
-new arms still gets a wall time: first from the same method on the plan's other tasks (the
+new arms still gets a wall time: a `--set` variant (method[key=value,...]) first from its method
+on the same task, any arm from the same method on the plan's other tasks (the
 seconds an evaluation episode scaled by the ratio of the tasks' horizons; offline and online
 seconds as recorded), else the mean of the other methods on the same task, else the mean of every
 arm that has its own, scaled the same way; it says which. Without any profile it stays unknown.
@@ -17,7 +18,7 @@ arm that has its own, scaled the same way; it says which. Without any profile it
 from __future__ import annotations
 
 import heapq
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -69,6 +70,10 @@ def borrow_missing(profiles: dict[tuple[str, str], RunProfile | None], horizons:
     for (method, task), p in profiles.items():
         if p is not None:
             filled[(method, task)] = p
+            continue
+        base = method.partition("[")[0]
+        if base != method and (base, task) in own:
+            filled[(method, task)] = replace(own[(base, task)], borrowed=f"{base} on {task}, its method without --set")
             continue
         same_method = sorted((t, q) for (m, t), q in own.items() if m == method)
         same_task = sorted((m, q) for (m, t), q in own.items() if t == task)

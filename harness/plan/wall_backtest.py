@@ -44,11 +44,13 @@ def backtest_lines(checks: list[WallCheck]) -> list[str]:
     lines = ["backtest: each finished run's wall as predicted from the runs finished before it started, beside its measured wall:"]
     if not checks:
         return lines + ["  no run to check: none has a run profile, a recorded start and runs finished before it"]
-    lines.append(f"  {'run':<44} {'started':<16}  {'predicted':>9}  {'measured':>8}  ratio  from")
-    for c in checks:
+    names = [f"{c.run.method} on {c.run.task}, seed {c.run.seed}" for c in checks]
+    width = max(44, *map(len, names))
+    lines.append(f"  {'run':<{width}} {'started':<16}  {'predicted':>9}  {'measured':>8}  ratio  from")
+    for c, name in zip(checks, names, strict=True):
         r = c.run
         basis = f"{c.profile.runs} run(s) " + ("borrowed" if c.profile.borrowed else "of its own")
-        lines.append(f"  {f'{r.method} on {r.task}, seed {r.seed}':<44} {r.started[:16]:<16}  {format_duration(c.predicted_s):>9}  {format_duration(r.wall_s):>8}  {r.wall_s / c.predicted_s:5.2f}  {basis}")
+        lines.append(f"  {name:<{width}} {r.started[:16]:<16}  {format_duration(c.predicted_s):>9}  {format_duration(r.wall_s):>8}  {r.wall_s / c.predicted_s:5.2f}  {basis}")
     predicted, measured = sum(c.predicted_s for c in checks), sum(c.run.wall_s for c in checks)
     lines.append(f"  total over {len(checks)} runs: predicted {format_duration(predicted)}, measured {format_duration(measured)}, measured / predicted {measured / predicted:.2f}")
     return lines
