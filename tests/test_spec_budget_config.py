@@ -93,8 +93,8 @@ def test_the_credibility_profile_runs_from_scratch_with_the_reference_sac_settin
     synther = resolve_config("synther", "lift", "credibility", ())  # sac's schedule at 5x its update ratio, medium's diffusion
     assert synther["learning_starts"] == 3300 and synther["gradient_steps"] / synther["train_freq"] == pytest.approx(2.0)
     assert (synther["diffusion_width"], synther["synthetic_size"], synther["retrain_every"]) == (256, 50_000, 10_000)
-    maple = resolve_config("maple", "lift", "credibility", ())  # from scratch with MAPLE's own warm-up
-    assert (maple["offline_logs"], maple["random_primitives"], maple["updates_per_env_step"]) == ("none", 3000, 0.03)
+    maple = resolve_config("maple", "lift", "credibility", ())  # from scratch with MAPLE's own warm-up, 10x its update ratio
+    assert (maple["offline_logs"], maple["random_primitives"], maple["updates_per_env_step"], maple["primitive_reward"]) == ("none", 3000, 0.3, "smdp")
 
 
 def test_her_is_sac_plus_the_relabelling_and_its_discount_at_every_budget():
