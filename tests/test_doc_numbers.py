@@ -163,6 +163,13 @@ def test_tasks_readme_calibration_rows_match_their_pilots():
     _assert_printed([_numbers(final_cell)[1], _numbers(final_cell)[3]], [sum(final_100) / 5, sum(final_200) / 3], "nut finals")
     _assert_printed(_numbers(wall_cell), [min(minutes_200), max(minutes_200)], "nut 200 logs walls")
 
+    # block_stack at medium: v2's dt runs (reports/reference/records), beside the step-0 pilots (no records)
+    step0, final, minutes = _step0_final_minutes(REPO / "reports/reference/records/medium/block_stack/dt/default")
+    _, _, _, step0_cell, final_cell, wall_cell, _ = rows[("block_stack", "medium")]
+    _assert_printed(_numbers(step0_cell.split("v2's dt runs (38785ab): ")[1])[:6], [*step0, sum(step0) / 3, min(step0), max(step0)], "block_stack v2 step 0")
+    _assert_printed(_numbers(final_cell.split("final episodes: ")[1])[:6], [*final, sum(final) / 3, min(final), max(final)], "block_stack v2 final")
+    _assert_printed(_numbers(wall_cell.split("; ")[1])[:2], [min(minutes), max(minutes)], "block_stack v2 walls")
+
 
 def test_methods_readme_synther_vs_sac_medium_table_matches_the_baselines_records():
     records = REPO / "reports/baselines/records/medium"
@@ -348,6 +355,12 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     assert f"Their online gains are {gain_e2dt} and {gain_dt} points" in text
     detectable = next(r for r in _table("reports/reference/tables/headline_detectable.md", "| Task — method |") if r[0] == "NutAsm — E²DT")
     assert f"the records could have detected {detectable[-1]} points at 80 % power" in text
+    block = next(r for r in rows if r[0] == "BlockStack — E²DT")
+    block_seeds, block_means = block[1].split(" / "), block[2].split(" / ")
+    assert (
+        f"Block Stack so far ({block_seeds[0]} E²DT seeds, {block_seeds[1]} DT): E²DT {block_means[0]} % against DT's {block_means[1]} %, "
+        f"P(E²DT > DT) = {block[4]}, {block[5].strip('*')}; both lose success online (online gains {block[6]} and {block[7]} points)"
+    ) in text
     beta = next(r for r in rows if r[0] == "NutAsm — E²DT (is_exponent=0.5)")
     assert f"E²DT at β = 0.5 ({beta[1].split(' / ')[0]} of 5 seeds) ends at {beta[2].split(' / ')[0]} %, P(E²DT > DT) = {beta[4]};" in text
 
