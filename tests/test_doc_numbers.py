@@ -359,8 +359,9 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     block_seeds, block_means = block[1].split(" / "), block[2].split(" / ")
     assert (
         f"Block Stack so far ({block_seeds[0]} E²DT seeds, {block_seeds[1]} DT): E²DT {block_means[0]} % against DT's {block_means[1]} %, "
-        f"P(E²DT > DT) = {block[4]}, {block[5].strip('*')}; both lose success online (online gains {block[6]} and {block[7]} points)"
+        f"P(E²DT > DT) = {block[4]}: {block[5]} at these seeds"
     ) in text
+    assert f"both lose success online (online gains {block[6]} and {block[7]} points)" in text
     beta = next(r for r in rows if r[0] == "NutAsm — E²DT (is_exponent=0.5)")
     assert f"E²DT at β = 0.5 ({beta[1].split(' / ')[0]} of 5 seeds) ends at {beta[2].split(' / ')[0]} %, P(E²DT > DT) = {beta[4]};" in text
 
@@ -384,6 +385,8 @@ def test_readme_claims_table_is_the_rendered_summary():
     assert "none of Table III's success orderings reproduces" in text
     central = next(r for r in claims if r[0] == "Table I — NutAsm: E²DT > DT (success %)")
     assert central[-1] == "**not detected**" and "E²DT > DT on Nut Assembly, is not detected" in text
+    block = next(r for r in claims if r[0] == "Table I — BlockStack: E²DT > DT (success %)")
+    assert block[-1] == "**reversed**" and f"On Block Stack, E²DT > DT is reversed so far ({block[2].replace(' vs ', ' against ')} %, P = {block[4]}, 3 seeds a side)" in text
     twins = {r[0]: r for r in _table("reports/sim_twin/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |") if r[0].startswith("Table II")}
     shelf = twins["Table II — High-Shelf (sim twin): E²DT > DT (success %)"]
     assert shelf[-1] == "**reversed**" and f"reversed on High-Shelf ({shelf[2]} %, P = {shelf[4]})" in text
