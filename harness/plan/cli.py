@@ -34,6 +34,12 @@ def _names(text: str, option: str) -> list[str]:
     return names
 
 
+def _variant_parts(name: str) -> tuple[str, list[str]]:
+    """`e2dt[a=1,b=2]` -> ("e2dt", ["a=1", "b=2"]); a plain name -> (name, [])."""
+    method, _, rest = name.partition("[")
+    return method, [p for p in rest[:-1].split(",") if p.strip()]
+
+
 def arm_name(name: str) -> str:
     """A --method name as the plan keys it: `method`, or a `--set` variant `method[key=value,...]`
     (the report's row name) with its values type-checked and its keys sorted. UserError on a bad one."""
@@ -42,20 +48,21 @@ def arm_name(name: str) -> str:
 
     if "[" not in name:
         return name
-    method, _, rest = name.partition("[")
-    if not rest.endswith("]") or not rest[:-1].strip():
+    if not name.endswith("]") or not name.partition("[")[2][:-1].strip():
         raise UserError(f"--method {name!r}: a variant is method[key=value,...], e.g. e2dt[is_exponent=0.5]")
-    return variant_name(method, dict(parse_overrides(method, [p for p in rest[:-1].split(",") if p.strip()])))
+    method, pairs = _variant_parts(name)
+    return variant_name(method, dict(parse_overrides(method, pairs)))
 
 
 def check_arguments(methods: list[str], tasks: list[str], budget: str, effect: float, workers: int, seeds: int | None = None) -> None:
     """Every bad name or value at once, one line (UserError)."""
     from harness.protocol.budget import get_budget
     from harness.registry import get_method, get_task
+    from harness.report.layout import base_method
 
     errors = UserErrors()
     for method in methods:
-        errors.check(get_method, method.partition("[")[0])
+        errors.check(get_method, base_method(method))
     for task in tasks:
         errors.check(get_task, task)
     errors.check(get_budget, budget)
@@ -173,7 +180,6 @@ def run_commands(methods: list[str], tasks: list[str], budget: str, seeds: int, 
     """The `harness run` commands of a design: the plain methods in one, each `--set` variant's in its own."""
     groups: dict[str, list[str]] = {}
     for name in methods:
-        method, _, rest = name.partition("[")
-        sets = "".join(f" --set {pair}" for pair in rest.rstrip("]").split(",")) if rest else ""
-        groups.setdefault(sets, []).append(method)
+        method, pairs = _variant_parts(name)
+        groups.setdefault("".join(f" --set {pair}" for pair in pairs), []).append(method)
     return [f"harness run --method {','.join(ms)} --task {','.join(tasks)} --budget {budget} --seeds 0-{seeds - 1}{sets} --workers {workers}" for sets, ms in groups.items()]

@@ -24,6 +24,7 @@ import numpy as np
 
 from harness.plan.records import PlanRun
 from harness.protocol.budget import Budget
+from harness.report.layout import base_method
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,7 @@ def borrow_missing(profiles: dict[tuple[str, str], RunProfile | None], horizons:
         if p is not None:
             filled[(method, task)] = p
             continue
-        base = method.partition("[")[0]
+        base = base_method(method)
         if base != method and (base, task) in own:
             filled[(method, task)] = replace(own[(base, task)], borrowed=f"{base} on {task}, its method without --set")
             continue

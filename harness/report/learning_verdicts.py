@@ -66,8 +66,13 @@ class LearningVerdict:
         return all(_meets(config.get(key), wanted) for key, wanted in self.when.items())
 
 
+def _is_bound(wanted: Any) -> bool:
+    """">= x" / "<= x": a bound on a number, not a value to equal."""
+    return isinstance(wanted, str) and wanted.startswith(_BOUNDS)
+
+
 def _meets(value: Any, wanted: Any) -> bool:
-    if isinstance(wanted, str) and wanted.startswith(_BOUNDS):
+    if _is_bound(wanted):
         if isinstance(value, bool) or not isinstance(value, int | float):
             return False
         bound = float(wanted[2:])
@@ -79,7 +84,7 @@ def _check_when(path: Path, i: int, method: str, when: Any) -> dict[str, Any]:
     if not isinstance(when, dict) or not when:
         raise UserError(f"{path}: entry {i} ({method}): when is {when!r}; give a mapping of config keys to values, e.g. {{primitive_reward: smdp}}")
     for key, wanted in when.items():
-        if isinstance(wanted, str) and wanted.startswith(_BOUNDS):
+        if _is_bound(wanted):
             try:
                 float(wanted[2:])
             except ValueError:
@@ -175,4 +180,4 @@ def named_unproven() -> list[LearningVerdict]:
 
 def when_text(verdict: LearningVerdict) -> str:
     """`primitive_reward=last, ...`: the configurations a verdict speaks for ("" for every one)."""
-    return ", ".join(f"{key} {value}" if isinstance(value, str) and value.startswith(_BOUNDS) else f"{key}={value}" for key, value in sorted(verdict.when.items()))
+    return ", ".join(f"{key} {value}" if _is_bound(value) else f"{key}={value}" for key, value in sorted(verdict.when.items()))
