@@ -197,7 +197,9 @@ def _timed_run(root, method: str, seed: int, started: str, finished: str, scale:
 
 def test_the_backtest_predicts_each_run_from_the_runs_finished_before_it_started(tmp_path, capsys):
     """dt seed 0 (profile x1) ends before seed 1 (x2) starts; seed 2 (x3) starts after both; e2dt
-    seed 0 starts after dt seed 0 ended, before any e2dt run: it borrows dt's."""
+    seed 0 starts after dt seed 0 ended, before any e2dt run: it borrows dt's. The pace: seed 1
+    has no own-profile run finished before it (1.00); seed 2 has seed 1's 2x (2.00); the borrowed
+    e2dt run never counts."""
     _timed_run(tmp_path, "dt", 0, "2026-12-21T10:00:00+00:00", "2026-12-21T10:10:00+00:00", 1.0)
     _timed_run(tmp_path, "dt", 1, "2026-12-21T10:20:00+00:00", "2026-12-21T10:40:00+00:00", 2.0)
     _timed_run(tmp_path, "dt", 2, "2026-12-21T10:45:00+00:00", "2026-12-21T11:30:00+00:00", 3.0)
@@ -206,17 +208,72 @@ def test_the_backtest_predicts_each_run_from_the_runs_finished_before_it_started
     out = capsys.readouterr().out.splitlines()
     rows = out[out.index(next(line for line in out if line.startswith("backtest: "))) + 2 :]
     wall = {m: sum(PROFILE[m][:2]) + 3 * EPISODES * PROFILE[m][2] for m in PROFILE}  # at scale 1, 20 final episodes
-    expected = [  # (run, predicted, measured, basis): in the order they started
-        ("e2dt on nut_assembly, seed 0", wall["dt"], wall["e2dt"], "1 run(s) borrowed"),
-        ("dt on nut_assembly, seed 1", wall["dt"], 2 * wall["dt"], "1 run(s) of its own"),
-        ("dt on nut_assembly, seed 2", 1.5 * wall["dt"], 3 * wall["dt"], "2 run(s) of its own"),
+    expected = [  # (run, pace, at its profile, measured, basis): in the order they started
+        ("e2dt on nut_assembly, seed 0", 1.0, wall["dt"], wall["e2dt"], "1 run(s) borrowed"),
+        ("dt on nut_assembly, seed 1", 1.0, wall["dt"], 2 * wall["dt"], "1 run(s) of its own"),
+        ("dt on nut_assembly, seed 2", 2.0, 1.5 * wall["dt"], 3 * wall["dt"], "2 run(s) of its own"),
     ]
-    assert len(rows) == len(expected) + 1
-    for line, (run, predicted, measured, basis) in zip(rows, expected, strict=False):
-        assert line.startswith(f"  {run}") and line.endswith(f"{measured / predicted:5.2f}  {basis}")
-        assert f"  {format_duration(predicted):>9}  {format_duration(measured):>8}  " in line
-    total_predicted, total_measured = sum(e[1] for e in expected), sum(e[2] for e in expected)
+    assert len(rows) == len(expected) + 2
+    for line, (run, pace, profiled, measured, basis) in zip(rows, expected, strict=False):
+        assert line.startswith(f"  {run}") and line.endswith(f"{measured / (pace * profiled):5.2f}  {basis}")
+        assert f"  {pace:4.2f}  {format_duration(pace * profiled):>9}  {format_duration(measured):>8}  " in line
+    total_profiled, total_measured = sum(e[2] for e in expected), sum(e[3] for e in expected)
+    total_predicted = sum(e[1] * e[2] for e in expected)
+    assert rows[-2] == f"  without the pace (the profiles as recorded): predicted {format_duration(total_profiled)}, measured / predicted {total_measured / total_profiled:.2f}"
     assert rows[-1] == f"  total over 3 runs: predicted {format_duration(total_predicted)}, measured {format_duration(total_measured)}, measured / predicted {total_measured / total_predicted:.2f}"
+    # the plan's own wall times run at the latest pace: seeds 1 and 2, both 2x their prediction
+    assert "machine pace: the latest 2 run(s) predicted from their own arm's profile took 2.00 x their prediction (geometric mean): wall times are the profiles' scaled by it" in out
+
+
+def test_the_pace_is_the_geometric_mean_of_the_latest_own_profile_runs():
+    """Known answer against a brute-force geometric mean: the last PACE_RUNS own-profile runs to
+    finish (before the given time), borrowed ones left out; none: pace 1."""
+    from pathlib import Path
+
+    from harness.plan.machine_pace import PACE_RUNS, recent_pace
+    from harness.plan.records import PlanRun
+    from harness.plan.wall_backtest import WallCheck
+
+    nan = math.nan
+    rng = np.random.default_rng(3)
+    ratios = rng.uniform(0.3, 3.0, size=10)
+    checks = []
+    for i, ratio in enumerate(ratios):
+        run = PlanRun("dt", "nut_assembly", i, Path("records"), 0.2, 20, nan, nan, nan, wall_s=100.0 * ratio, started=f"2026-12-21T{10 + i:02d}:00", finished=f"2026-12-21T{10 + i:02d}:30")
+        borrowed = "e2dt on nut_assembly" if i == 8 else ""
+        checks.append(WallCheck(run, 100.0, RunProfile(1, 1, 1, 1, borrowed)))
+    own = [r for i, r in enumerate(ratios) if i != 8]
+    pace = recent_pace(checks)
+    assert pace.runs == PACE_RUNS and pace.factor == pytest.approx(np.exp(np.log(own[-PACE_RUNS:]).mean()))
+    early = recent_pace(checks, before="2026-12-21T13:00")  # runs 0-2 finished by then
+    assert early.runs == 3 and early.factor == pytest.approx(np.exp(np.log(ratios[:3]).mean()))
+    assert recent_pace(checks, before="2026-12-21T10:00") == recent_pace([]) and recent_pace([]).factor == 1.0
+
+
+def test_the_plans_wall_time_runs_at_the_machines_pace(tmp_path, capsys):
+    """The same records with and without start/end times: the timed ones' latest runs took 2x
+    their prediction, so the given design's wall time is twice the untimed one's."""
+    timed, untimed = tmp_path / "timed", tmp_path / "untimed"
+    for root in (timed, untimed):
+        for seed in range(3):
+            _write_run(root, "e2dt", seed, 8)
+    _timed_run(timed, "dt", 0, "2026-12-21T10:00:00+00:00", "2026-12-21T10:10:00+00:00", 1.0)
+    _timed_run(timed, "dt", 1, "2026-12-21T10:20:00+00:00", "2026-12-21T10:40:00+00:00", 2.0)
+    _timed_run(timed, "dt", 2, "2026-12-21T10:45:00+00:00", "2026-12-21T11:30:00+00:00", 2.0)
+    _timed_run(untimed, "dt", 0, "", "", 1.0)
+    _timed_run(untimed, "dt", 1, "", "", 2.0)
+    _timed_run(untimed, "dt", 2, "", "", 2.0)
+    lines = {}
+    for root in (timed, untimed):
+        main(["plan", "--method", "dt,e2dt", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--seeds", "3", "--workers", "1", "--records", str(root)])
+        lines[root] = capsys.readouterr().out.splitlines()
+    profile = {m: (sum(PROFILE[m][:2]) + 140 * PROFILE[m][2]) * s for m, s in (("dt", 5 / 3), ("e2dt", 1.0))}  # dt's mean scale (1 + 2 + 2) / 3
+    unpaced = 3 * (profile["dt"] + profile["e2dt"])
+    # the pace: seed 1 predicted at x1 took x2 (2.0); seed 2 at x1.5 took x2 (1.33)
+    pace = math.sqrt(2.0 * 2.0 / 1.5)
+    assert lines[untimed][-1].endswith(f"6 runs, about {format_duration(unpaced)} with 1 worker(s)")
+    assert lines[timed][-1].endswith(f"6 runs, about {format_duration(pace * unpaced)} with 1 worker(s)")
+    assert any(line.startswith("machine pace: no run predicted from its own arm's profile") for line in lines[untimed])
 
 
 def test_a_set_variant_is_an_arm_of_its_own_and_borrows_its_methods_profile(tmp_path, capsys):

@@ -90,8 +90,10 @@ def plan_command(
     """Seeds x final-evaluation episodes for 80% power to detect --effect, and the wall time with --workers."""
     from harness.plan.arms import arm
     from harness.plan.design import Comparison, Design, cheapest, designs, weakest_power
+    from harness.plan.machine_pace import recent_pace
     from harness.plan.records import arm_records, default_sources
     from harness.plan.run_cost import borrow_missing, makespan, run_profile
+    from harness.plan.wall_backtest import backtest_lines, wall_backtest
     from harness.protocol.budget import get_budget
     from harness.registry import get_task
 
@@ -106,26 +108,26 @@ def plan_command(
     arms = {key: arm(*key, found[key], budget) for key in found}
     horizons = {task: b.horizon_for(task, get_task(task).default_horizon) for task, b in calibrated.items()}
     profiles = borrow_missing({key: run_profile(found[key].profile_runs) for key in found}, horizons)
+    checks = wall_backtest(found, calibrated, horizons)
+    pace = recent_pace(checks)
     baseline = methods[0]
     comparisons = [Comparison(t, m, baseline, arms[(m, t)].model, arms[(baseline, t)].model) for t in tasks for m in methods[1:]]
 
     def grid_wall_s(seeds: int, episodes: int) -> float:
         if any(p is None for p in profiles.values()):
             return math.nan
-        return makespan([p.wall_s(profile, episodes) for p in profiles.values() if p is not None for _ in range(seeds)], workers)
+        return pace.factor * makespan([p.wall_s(profile, episodes) for p in profiles.values() if p is not None for _ in range(seeds)], workers)
 
     table = designs(comparisons, effect, profile.eval_episodes, grid_wall_s)
     best = cheapest(table)
-    for line in plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, best, profile.eval_episodes):
+    for line in plan_lines(methods, tasks, budget, effect, workers, arms, profiles, pace, table, best, profile.eval_episodes):
         typer.echo(line)
     if seeds is not None:
         episodes = profile.final_episodes
         given = Design(seeds, episodes, weakest_power(comparisons, effect, seeds, episodes), grid_wall_s(seeds, episodes))
         typer.echo(given_design_line(given, len(methods) * len(tasks), workers, budget))
     if backtest:
-        from harness.plan.wall_backtest import backtest_lines, wall_backtest
-
-        for line in backtest_lines(wall_backtest(found, calibrated, horizons)):
+        for line in backtest_lines(checks):
             typer.echo(line)
 
 
@@ -137,7 +139,7 @@ def given_design_line(d, arms: int, workers: int, budget: str) -> str:
     return f"--seeds {d.seeds}: {d.seeds} seeds x {d.episodes} final-evaluation episodes ({budget}'s) a run: power {100 * d.power:.0f}% for the weakest comparison, {arms * d.seeds} runs, {wall}"
 
 
-def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, best, eval_episodes) -> list[str]:
+def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, pace, table, best, eval_episodes) -> list[str]:
     """What `harness plan` prints."""
     from harness.plan.design import MAX_EPISODES, MAX_SEEDS
     from harness.plan.run_cost import format_duration
@@ -159,6 +161,7 @@ def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, table, b
                 + (f"; borrowed: none of its own, from {p.borrowed})" if p.borrowed else ")")
             )
         )
+    lines.append(f"machine pace: {pace.said()}")
     if best is None:
         lines.append(f"no design up to {MAX_SEEDS} seeds x {MAX_EPISODES} final episodes reaches 80% power for {100 * effect:.1f} points: the between-seed spread alone is too large")
         return lines

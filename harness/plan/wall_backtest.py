@@ -3,15 +3,18 @@
 For each finished run of the plan's arms that has a run profile and a recorded start, its wall
 time as the plan would have priced it from the runs that had finished before it started
 (run_cost.py: each arm's mean profile, borrowed where the arm had none yet) at the run's own
-final-evaluation episodes, beside its measured wall (summary.json `wall_s`). Runs with nothing
-finished before them have no prediction and are left out. The total of the predictions against
-the total measured says how far a plan's grid wall can be trusted on that machine; single runs
-scatter more, with whatever ran beside them."""
+final-evaluation episodes, scaled by the machine's pace at its start (machine_pace.py: how the
+runs finished before it had done against their own predictions), beside its measured wall
+(summary.json `wall_s`). Runs with nothing finished before them have no prediction and are left
+out. The total of the predictions against the total measured says how far a plan's grid wall can
+be trusted on that machine (printed with and without the pace); single runs scatter more, with
+whatever ran beside them."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from harness.plan.machine_pace import Pace, recent_pace
 from harness.plan.records import ArmRecords, PlanRun
 from harness.plan.run_cost import RunProfile, borrow_missing, run_profile
 from harness.protocol.budget import Budget
@@ -20,8 +23,13 @@ from harness.protocol.budget import Budget
 @dataclass(frozen=True)
 class WallCheck:
     run: PlanRun
-    predicted_s: float
+    profile_s: float  # its wall at its (own or borrowed) profile, as recorded
     profile: RunProfile  # what predicted it: its `runs` and `borrowed`
+    pace: Pace = Pace(1.0, 0)  # the machine's pace when it started
+
+    @property
+    def predicted_s(self) -> float:
+        return self.profile_s * self.pace.factor
 
 
 def wall_backtest(arms: dict[tuple[str, str], ArmRecords], budgets: dict[str, Budget], horizons: dict[str, int]) -> list[WallCheck]:
@@ -33,7 +41,7 @@ def wall_backtest(arms: dict[tuple[str, str], ArmRecords], budgets: dict[str, Bu
         profile = borrow_missing({key: run_profile(rs) for key, rs in before.items()}, horizons)[(run.method, run.task)]
         if profile is None:
             continue
-        checks.append(WallCheck(run, profile.wall_s(budgets[run.task], int(run.final_episodes)), profile))
+        checks.append(WallCheck(run, profile.wall_s(budgets[run.task], int(run.final_episodes)), profile, recent_pace(checks, before=run.started)))
     return checks
 
 
@@ -46,11 +54,13 @@ def backtest_lines(checks: list[WallCheck]) -> list[str]:
         return lines + ["  no run to check: none has a run profile, a recorded start and runs finished before it"]
     names = [f"{c.run.method} on {c.run.task}, seed {c.run.seed}" for c in checks]
     width = max(44, *map(len, names))
-    lines.append(f"  {'run':<{width}} {'started':<16}  {'predicted':>9}  {'measured':>8}  ratio  from")
+    lines.append(f"  {'run':<{width}} {'started':<16}  {'pace':>4}  {'predicted':>9}  {'measured':>8}  ratio  from")
     for c, name in zip(checks, names, strict=True):
         r = c.run
         basis = f"{c.profile.runs} run(s) " + ("borrowed" if c.profile.borrowed else "of its own")
-        lines.append(f"  {name:<{width}} {r.started[:16]:<16}  {format_duration(c.predicted_s):>9}  {format_duration(r.wall_s):>8}  {r.wall_s / c.predicted_s:5.2f}  {basis}")
+        lines.append(f"  {name:<{width}} {r.started[:16]:<16}  {c.pace.factor:4.2f}  {format_duration(c.predicted_s):>9}  {format_duration(r.wall_s):>8}  {r.wall_s / c.predicted_s:5.2f}  {basis}")
     predicted, measured = sum(c.predicted_s for c in checks), sum(c.run.wall_s for c in checks)
+    unpaced = sum(c.profile_s for c in checks)
+    lines.append(f"  without the pace (the profiles as recorded): predicted {format_duration(unpaced)}, measured / predicted {measured / unpaced:.2f}")
     lines.append(f"  total over {len(checks)} runs: predicted {format_duration(predicted)}, measured {format_duration(measured)}, measured / predicted {measured / predicted:.2f}")
     return lines
