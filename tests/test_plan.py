@@ -274,6 +274,9 @@ def test_the_plans_wall_time_runs_at_the_machines_pace(tmp_path, capsys):
     assert lines[untimed][-1].endswith(f"6 runs, about {format_duration(unpaced)} with 1 worker(s)")
     assert lines[timed][-1].endswith(f"6 runs, about {format_duration(pace * unpaced)} with 1 worker(s)")
     assert any(line.startswith("machine pace: no run predicted from its own arm's profile") for line in lines[untimed])
+    # the pace is the machine's: dt's runs set it for a plan that has no dt arm
+    main(["plan", "--method", "e2dt,e2dt[is_exponent=0.5]", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--records", str(timed)])
+    assert f"machine pace: the latest 2 run(s) predicted from their own arm's profile took {pace:.2f} x" in capsys.readouterr().out
 
 
 def test_a_set_variant_is_an_arm_of_its_own_and_borrows_its_methods_profile(tmp_path, capsys):

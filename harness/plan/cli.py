@@ -90,7 +90,7 @@ def plan_command(
     """Seeds x final-evaluation episodes for 80% power to detect --effect, and the wall time with --workers."""
     from harness.plan.arms import arm
     from harness.plan.design import Comparison, Design, cheapest, designs, weakest_power
-    from harness.plan.machine_pace import recent_pace
+    from harness.plan.machine_pace import pace_checks, recent_pace
     from harness.plan.records import arm_records, default_sources
     from harness.plan.run_cost import borrow_missing, makespan, run_profile
     from harness.plan.wall_backtest import backtest_lines, wall_backtest
@@ -108,8 +108,9 @@ def plan_command(
     arms = {key: arm(*key, found[key], budget) for key in found}
     horizons = {task: b.horizon_for(task, get_task(task).default_horizon) for task, b in calibrated.items()}
     profiles = borrow_missing({key: run_profile(found[key].profile_runs) for key in found}, horizons)
-    checks = wall_backtest(found, calibrated, horizons)
-    pace = recent_pace(checks)
+    judged_by = pace_checks(sources, budget)  # every arm of the records: the pace is the machine's
+    checks = wall_backtest(found, calibrated, horizons, pace_from=judged_by)
+    pace = recent_pace(judged_by)
     baseline = methods[0]
     comparisons = [Comparison(t, m, baseline, arms[(m, t)].model, arms[(baseline, t)].model) for t in tasks for m in methods[1:]]
 

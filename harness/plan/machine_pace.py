@@ -5,7 +5,8 @@ machine changes (a faster VM, other work beside the runs) every prediction is of
 same factor. The pace is that factor, learnt from the plan's own latest predictions: the
 geometric mean of measured / predicted wall over the last PACE_RUNS backtested runs
 (wall_backtest.py) that were predicted from their arm's own runs (a borrowed profile's error is
-the arm's, not the machine's). Six: a single run scatters by about 0.4 in log wall (whatever ran
+the arm's, not the machine's), of every arm the records hold at the plan's budget, not only the
+plan's own (the pace is the machine's). Six: a single run scatters by about 0.4 in log wall (whatever ran
 beside it), so six average that down to about 0.17 while still following a change of machine
 within one session's runs. With no such run the pace is 1 (the profiles as recorded).
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -42,3 +44,20 @@ def recent_pace(checks: Sequence[WallCheck], before: str | None = None, last: in
     if not kept:
         return Pace(1.0, 0)
     return Pace(math.exp(sum(math.log(c.run.wall_s / c.profile_s) for c in kept) / len(kept)), len(kept))
+
+
+def pace_checks(sources: list[Path], budget: str) -> list[WallCheck]:
+    """The backtest of every arm with runs of `budget` in `sources` (recorded_arms) on a task this
+    harness knows, each task's profile as it calibrates it: what `recent_pace` judges the machine by."""
+    from harness.plan.records import arm_records, recorded_arms
+    from harness.plan.wall_backtest import wall_backtest
+    from harness.protocol.budget import get_budget
+    from harness.registry import get_task, task_names
+
+    known = set(task_names())
+    arms = [(m, t) for m, t in recorded_arms(sources, budget) if t in known]
+    tasks = sorted({t for _, t in arms})
+    budgets = {t: get_budget(budget, get_task(t)) for t in tasks}
+    horizons = {t: b.horizon_for(t, get_task(t).default_horizon) for t, b in budgets.items()}
+    found = arm_records(sources, budget, sorted({m for m, _ in arms}), tasks, {t: b.to_dict() for t, b in budgets.items()})
+    return wall_backtest({key: found[key] for key in arms}, budgets, horizons)

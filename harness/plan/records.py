@@ -125,6 +125,17 @@ def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], p
     return runs, other_protocol
 
 
+def recorded_arms(sources: list[Path], budget: str) -> list[tuple[str, str]]:
+    """Every (method or variant, task) with a finished run of `budget` under any of `sources`."""
+    found = set()
+    for source in (s for s in sources if s.is_dir()):
+        for folder in RunStore(source).finished():
+            spec = folder.read_json(folder.spec_file) or {}
+            if spec.get("budget") == budget and isinstance(spec.get("task"), str):
+                found.add((variant_name(str(spec.get("method")), dict(spec.get("overrides") or {})), spec["task"]))
+    return sorted(found)
+
+
 @dataclass(frozen=True)
 class ArmRecords:
     """The runs of one method on one task the plan uses: for the variance, and for the run profile;

@@ -32,8 +32,10 @@ class WallCheck:
         return self.profile_s * self.pace.factor
 
 
-def wall_backtest(arms: dict[tuple[str, str], ArmRecords], budgets: dict[str, Budget], horizons: dict[str, int]) -> list[WallCheck]:
-    """One WallCheck per predictable run of `arms` (their profile runs), in the order they started."""
+def wall_backtest(arms: dict[tuple[str, str], ArmRecords], budgets: dict[str, Budget], horizons: dict[str, int], pace_from: list[WallCheck] | None = None) -> list[WallCheck]:
+    """One WallCheck per predictable run of `arms` (their profile runs), in the order they started;
+    each one's pace from `pace_from` (machine_pace.pace_checks: every arm of the records), else
+    from these checks themselves."""
     runs = sorted((r for a in arms.values() for r in a.profile_runs if r.started), key=lambda r: (r.started, r.method, r.task, r.seed))
     checks = []
     for run in runs:
@@ -41,7 +43,8 @@ def wall_backtest(arms: dict[tuple[str, str], ArmRecords], budgets: dict[str, Bu
         profile = borrow_missing({key: run_profile(rs) for key, rs in before.items()}, horizons)[(run.method, run.task)]
         if profile is None:
             continue
-        checks.append(WallCheck(run, profile.wall_s(budgets[run.task], int(run.final_episodes)), profile, recent_pace(checks, before=run.started)))
+        pace = recent_pace(checks if pace_from is None else pace_from, before=run.started)
+        checks.append(WallCheck(run, profile.wall_s(budgets[run.task], int(run.final_episodes)), profile, pace))
     return checks
 
 
