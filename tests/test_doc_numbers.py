@@ -166,8 +166,8 @@ def test_tasks_readme_calibration_rows_match_their_pilots():
     # block_stack at medium: v2's dt runs (reports/reference/records), beside the step-0 pilots (no records)
     step0, final, minutes = _step0_final_minutes(REPO / "reports/reference/records/medium/block_stack/dt/default")
     _, _, _, step0_cell, final_cell, wall_cell, _ = rows[("block_stack", "medium")]
-    _assert_printed(_numbers(step0_cell.split("v2's dt runs (38785ab): ")[1])[:6], [*step0, sum(step0) / 3, min(step0), max(step0)], "block_stack v2 step 0")
-    _assert_printed(_numbers(final_cell.split("final episodes: ")[1])[:6], [*final, sum(final) / 3, min(final), max(final)], "block_stack v2 final")
+    _assert_printed(_numbers(step0_cell.split("v2's dt runs (38785ab): ")[1])[: len(step0) + 3], [*step0, sum(step0) / len(step0), min(step0), max(step0)], "block_stack v2 step 0")
+    _assert_printed(_numbers(final_cell.split("final episodes: ")[1])[: len(final) + 3], [*final, sum(final) / len(final), min(final), max(final)], "block_stack v2 final")
     _assert_printed(_numbers(wall_cell.split("; ")[1])[:2], [min(minutes), max(minutes)], "block_stack v2 walls")
 
 
@@ -358,10 +358,10 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     block = next(r for r in rows if r[0] == "BlockStack — E²DT")
     block_seeds, block_means = block[1].split(" / "), block[2].split(" / ")
     assert (
-        f"Block Stack so far ({block_seeds[0]} E²DT seeds, {block_seeds[1]} DT): E²DT {block_means[0]} % against DT's {block_means[1]} %, "
-        f"P(E²DT > DT) = {block[4]}: {block[5]} at these seeds"
+        f"Block Stack ({block_seeds[0]} E²DT seeds, {block_seeds[1]} DT): E²DT {block_means[0]} % against DT's {block_means[1]} %, "
+        f"P(E²DT > DT) = {block[4]}: {block[5]} at these seeds (an IQM difference of {block[3]} points)"
     ) in text
-    assert f"both lose success online (online gains {block[6]} and {block[7]} points)" in text
+    assert f"both lose success online on average (online gains {block[6]} and {block[7]} points)" in text
     beta = next(r for r in rows if r[0] == "NutAsm — E²DT (is_exponent=0.5)")
     assert f"E²DT at β = 0.5 ({beta[1].split(' / ')[0]} of 5 seeds) ends at {beta[2].split(' / ')[0]} %, P(E²DT > DT) = {beta[4]};" in text
 
@@ -386,7 +386,9 @@ def test_readme_claims_table_is_the_rendered_summary():
     central = next(r for r in claims if r[0] == "Table I — NutAsm: E²DT > DT (success %)")
     assert central[-1] == "**not detected**" and "E²DT > DT on Nut Assembly, is not detected" in text
     block = next(r for r in claims if r[0] == "Table I — BlockStack: E²DT > DT (success %)")
-    assert block[-1] == "**reversed**" and f"On Block Stack, E²DT > DT is reversed so far ({block[2].replace(' vs ', ' against ')} %, P = {block[4]}, 3 seeds a side)" in text
+    side = block[3].split(" / ")
+    assert side[0] == side[1], side  # the sentence says "N seeds a side"
+    assert block[-1] == "**reversed**" and f"On Block Stack, E²DT > DT is reversed ({block[2].replace(' vs ', ' against ')} %, P = {block[4]}, {side[0]} seeds a side)" in text
     twins = {r[0]: r for r in _table("reports/sim_twin/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |") if r[0].startswith("Table II")}
     shelf = twins["Table II — High-Shelf (sim twin): E²DT > DT (success %)"]
     assert shelf[-1] == "**reversed**" and f"reversed on High-Shelf ({shelf[2]} %, P = {shelf[4]})" in text
