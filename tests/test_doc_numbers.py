@@ -362,6 +362,13 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
         f"P(E²DT > DT) = {block[4]}: {block[5]} at these seeds (an IQM difference of {block[3]} points)"
     ) in text
     assert f"both lose success online on average (online gains {block[6]} and {block[7]} points)" in text
+    claims = {r[0]: r for r in _table("reports/reference/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |")}
+    qo, do = (claims[f"Table III — NutAsm: E²DT > E²DT {a} (success %)"] for a in ("Quality-Only", "Diversity-Only"))
+    assert qo[3] == do[3] == "5 / 5" and qo[-1] == do[-1] == "**not detected**"
+    e2dt_qo, ours_qo = qo[2].split(" vs ")
+    assert (
+        f"Quality-Only ends at {ours_qo} % and Diversity-Only at {do[2].split(' vs ')[1]} % against E²DT's {e2dt_qo} % (P(E²DT > each) {qo[4]} and {do[4]}: not detected)"
+    ) in text
     beta = next(r for r in rows if r[0] == "NutAsm — E²DT (is_exponent=0.5)")
     assert f"E²DT at β = 0.5 ({beta[1].split(' / ')[0]} of 5 seeds) ends at {beta[2].split(' / ')[0]} %, P(E²DT > DT) = {beta[4]};" in text
 
