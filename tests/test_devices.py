@@ -6,6 +6,7 @@ threads per job, the GPUs a Ray or Slurm launch asks for, and the one-line error
 from __future__ import annotations
 
 import random
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -135,6 +136,8 @@ def test_a_segment_names_the_cpu_and_a_resume_on_another_instruction_set_warns()
 
     segment = new_segment("cpu", True, 1, "cpu", "default")
     assert segment["cpu_capability"] == torch.backends.cpu.get_cpu_capability() and segment["cpu"]
+    boot = Path("/proc/sys/kernel/random/boot_id")
+    assert segment["boot"] == (boot.read_text().strip() if boot.exists() else "")  # harness plan's machine
     assert check_resume("r", [dict(segment)], segment, allow=False) == []
     other = dict(segment, cpu_capability="AVX2" if segment["cpu_capability"] != "AVX2" else "AVX512")
     notes = check_resume("r", [other], segment, allow=False)

@@ -369,6 +369,9 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     assert (
         f"Quality-Only ends at {ours_qo} % and Diversity-Only at {do[2].split(' vs ')[1]} % against E²DT's {e2dt_qo} % (P(E²DT > each) {qo[4]} and {do[4]}: not detected)"
     ) in text
+    relo = claims["Table I — NutAsm: E²DT > ReLo (success %)"]
+    assert relo[3] == "5 / 5" and relo[-1] == "**not detected**"
+    assert f"ReLo ends at {relo[2].split(' vs ')[1]} % (P(E²DT > ReLo) {relo[4]}: not detected)" in text
     beta = next(r for r in rows if r[0] == "NutAsm — E²DT (is_exponent=0.5)")
     assert f"E²DT at β = 0.5 ({beta[1].split(' / ')[0]} of 5 seeds) ends at {beta[2].split(' / ')[0]} %, P(E²DT > DT) = {beta[4]};" in text
 

@@ -178,9 +178,9 @@ def test_bad_input_is_one_line_and_exit_2(args, message, capsys, tmp_path):
     assert exited.value.code == 2 and err.startswith("error: ") and message in err and "\n" not in err
 
 
-def _timed_run(root, method: str, seed: int, started: str, finished: str, scale: float) -> None:
+def _timed_run(root, method: str, seed: int, started: str, finished: str, scale: float, boot: str = "") -> None:
     """A finished run as _write_run writes it, its profile PROFILE[method] times `scale`, with its
-    start and end in status.json."""
+    start and end in status.json (and the boot id of its machine, when given)."""
     _write_run(root, method, seed, 5)
     folder = root / RunSpec(method, "nut_assembly", seed, "medium").run_id
     offline, online, per_episode = (scale * v for v in PROFILE[method])
@@ -192,14 +192,14 @@ def _timed_run(root, method: str, seed: int, started: str, finished: str, scale:
         body.append(",".join(cells))
     (folder / "eval.csv").write_text("\n".join(rows[:1] + body) + "\n")
     (folder / "summary.json").write_text(json.dumps({"final_success_once": 0.25, "wall_s": offline + online + 3 * per_episode * EPISODES}))
-    (folder / "status.json").write_text(json.dumps({"state": "done", "started_at": started, "finished_at": finished}))
+    status = {"state": "done", "started_at": started, "finished_at": finished} | ({"segments": [{"boot": boot}]} if boot else {})
+    (folder / "status.json").write_text(json.dumps(status))
 
 
 def test_the_backtest_predicts_each_run_from_the_runs_finished_before_it_started(tmp_path, capsys):
     """dt seed 0 (profile x1) ends before seed 1 (x2) starts; seed 2 (x3) starts after both; e2dt
-    seed 0 starts after dt seed 0 ended, before any e2dt run: it borrows dt's. The pace: seed 1
-    has no own-profile run finished before it (1.00); seed 2 has seed 1's 2x (2.00); the borrowed
-    e2dt run never counts."""
+    seed 0 starts after dt seed 0 ended, before any e2dt run: it borrows dt's. One machine (one
+    day, no boot id): speed 1, the plain means."""
     _timed_run(tmp_path, "dt", 0, "2026-12-21T10:00:00+00:00", "2026-12-21T10:10:00+00:00", 1.0)
     _timed_run(tmp_path, "dt", 1, "2026-12-21T10:20:00+00:00", "2026-12-21T10:40:00+00:00", 2.0)
     _timed_run(tmp_path, "dt", 2, "2026-12-21T10:45:00+00:00", "2026-12-21T11:30:00+00:00", 3.0)
@@ -208,75 +208,77 @@ def test_the_backtest_predicts_each_run_from_the_runs_finished_before_it_started
     out = capsys.readouterr().out.splitlines()
     rows = out[out.index(next(line for line in out if line.startswith("backtest: "))) + 2 :]
     wall = {m: sum(PROFILE[m][:2]) + 3 * EPISODES * PROFILE[m][2] for m in PROFILE}  # at scale 1, 20 final episodes
-    expected = [  # (run, pace, at its profile, measured, basis): in the order they started
-        ("e2dt on nut_assembly, seed 0", 1.0, wall["dt"], wall["e2dt"], "1 run(s) borrowed"),
-        ("dt on nut_assembly, seed 1", 1.0, wall["dt"], 2 * wall["dt"], "1 run(s) of its own"),
-        ("dt on nut_assembly, seed 2", 2.0, 1.5 * wall["dt"], 3 * wall["dt"], "2 run(s) of its own"),
+    expected = [  # (run, predicted, measured, basis): in the order they started
+        ("e2dt on nut_assembly, seed 0", wall["dt"], wall["e2dt"], "1 run(s) borrowed"),
+        ("dt on nut_assembly, seed 1", wall["dt"], 2 * wall["dt"], "1 run(s) of its own"),
+        ("dt on nut_assembly, seed 2", 1.5 * wall["dt"], 3 * wall["dt"], "2 run(s) of its own"),
     ]
     assert len(rows) == len(expected) + 2
-    for line, (run, pace, profiled, measured, basis) in zip(rows, expected, strict=False):
-        assert line.startswith(f"  {run}") and line.endswith(f"{measured / (pace * profiled):5.2f}  {basis}")
-        assert f"  {pace:4.2f}  {format_duration(pace * profiled):>9}  {format_duration(measured):>8}  " in line
-    total_profiled, total_measured = sum(e[2] for e in expected), sum(e[3] for e in expected)
-    total_predicted = sum(e[1] * e[2] for e in expected)
-    assert rows[-2] == f"  without the pace (the profiles as recorded): predicted {format_duration(total_profiled)}, measured / predicted {total_measured / total_profiled:.2f}"
+    for line, (run, predicted, measured, basis) in zip(rows, expected, strict=False):
+        assert line.startswith(f"  {run}") and line.endswith(f"{measured / predicted:5.2f}  {basis}")
+        assert f"   1.00  {format_duration(predicted):>9}  {format_duration(measured):>8}  " in line
+    total_predicted, total_measured = sum(e[1] for e in expected), sum(e[2] for e in expected)
+    assert rows[-2] == f"  without machine speeds (the mean profiles as recorded): predicted {format_duration(total_predicted)}, measured / predicted {total_measured / total_predicted:.2f}"
     assert rows[-1] == f"  total over 3 runs: predicted {format_duration(total_predicted)}, measured {format_duration(total_measured)}, measured / predicted {total_measured / total_predicted:.2f}"
-    # the plan's own wall times run at the latest pace: seeds 1 and 2, both 2x their prediction
-    assert "machine pace: the latest 2 run(s) predicted from their own arm's profile took 2.00 x their prediction (geometric mean): wall times are the profiles' scaled by it" in out
+    assert "machine speed: the records' runs are of one machine (day 2026-12-21, 4 runs): wall times at its speed" in out
 
 
-def test_the_pace_is_the_geometric_mean_of_the_latest_own_profile_runs():
-    """Known answer against a brute-force geometric mean: the last PACE_RUNS own-profile runs to
-    finish (before the given time), borrowed ones left out; none: pace 1."""
+def _speed_run(method: str, seed: int, machine: str, hour: int, scale: float, task: str = "nut_assembly"):
+    """A PlanRun with PROFILE[method] x `scale`, 20 final episodes, on `machine` (a boot id)."""
     from pathlib import Path
 
-    from harness.plan.machine_pace import PACE_RUNS, recent_pace
     from harness.plan.records import PlanRun
-    from harness.plan.wall_backtest import WallCheck
 
-    nan = math.nan
-    rng = np.random.default_rng(3)
-    ratios = rng.uniform(0.3, 3.0, size=10)
-    checks = []
-    for i, ratio in enumerate(ratios):
-        run = PlanRun("dt", "nut_assembly", i, Path("records"), 0.2, 20, nan, nan, nan, wall_s=100.0 * ratio, started=f"2026-12-21T{10 + i:02d}:00", finished=f"2026-12-21T{10 + i:02d}:30")
-        borrowed = "e2dt on nut_assembly" if i == 8 else ""
-        checks.append(WallCheck(run, 100.0, RunProfile(1, 1, 1, 1, borrowed)))
-    own = [r for i, r in enumerate(ratios) if i != 8]
-    pace = recent_pace(checks)
-    assert pace.runs == PACE_RUNS and pace.factor == pytest.approx(np.exp(np.log(own[-PACE_RUNS:]).mean()))
-    early = recent_pace(checks, before="2026-12-21T13:00")  # runs 0-2 finished by then
-    assert early.runs == 3 and early.factor == pytest.approx(np.exp(np.log(ratios[:3]).mean()))
-    assert recent_pace(checks, before="2026-12-21T10:00") == recent_pace([]) and recent_pace([]).factor == 1.0
+    offline, online, per_episode = (scale * v for v in PROFILE[method])
+    wall = offline + online + per_episode * 3 * EPISODES
+    started, finished = f"2026-12-21T{hour:02d}:00", f"2026-12-21T{hour:02d}:30"
+    return PlanRun(method, task, seed, Path("records"), 0.2, EPISODES, offline, online, per_episode, wall, started, finished, machine)
 
 
-def test_the_plans_wall_time_runs_at_the_machines_pace(tmp_path, capsys):
-    """The same records with and without start/end times: the timed ones' latest runs took 2x
-    their prediction, so the given design's wall time is twice the untimed one's."""
-    timed, untimed = tmp_path / "timed", tmp_path / "untimed"
-    for root in (timed, untimed):
-        for seed in range(3):
-            _write_run(root, "e2dt", seed, 8)
-    _timed_run(timed, "dt", 0, "2026-12-21T10:00:00+00:00", "2026-12-21T10:10:00+00:00", 1.0)
-    _timed_run(timed, "dt", 1, "2026-12-21T10:20:00+00:00", "2026-12-21T10:40:00+00:00", 2.0)
-    _timed_run(timed, "dt", 2, "2026-12-21T10:45:00+00:00", "2026-12-21T11:30:00+00:00", 2.0)
-    _timed_run(untimed, "dt", 0, "", "", 1.0)
-    _timed_run(untimed, "dt", 1, "", "", 2.0)
-    _timed_run(untimed, "dt", 2, "", "", 2.0)
-    lines = {}
-    for root in (timed, untimed):
-        main(["plan", "--method", "dt,e2dt", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--seeds", "3", "--workers", "1", "--records", str(root)])
-        lines[root] = capsys.readouterr().out.splitlines()
-    profile = {m: (sum(PROFILE[m][:2]) + 140 * PROFILE[m][2]) * s for m, s in (("dt", 5 / 3), ("e2dt", 1.0))}  # dt's mean scale (1 + 2 + 2) / 3
-    unpaced = 3 * (profile["dt"] + profile["e2dt"])
-    # the pace: seed 1 predicted at x1 took x2 (2.0); seed 2 at x1.5 took x2 (1.33)
-    pace = math.sqrt(2.0 * 2.0 / 1.5)
-    assert lines[untimed][-1].endswith(f"6 runs, about {format_duration(unpaced)} with 1 worker(s)")
-    assert lines[timed][-1].endswith(f"6 runs, about {format_duration(pace * unpaced)} with 1 worker(s)")
-    assert any(line.startswith("machine pace: no run predicted from its own arm's profile") for line in lines[untimed])
-    # the pace is the machine's: dt's runs set it for a plan that has no dt arm
-    main(["plan", "--method", "e2dt,e2dt[is_exponent=0.5]", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--records", str(timed)])
-    assert f"machine pace: the latest 2 run(s) predicted from their own arm's profile took {pace:.2f} x" in capsys.readouterr().out
+def test_machine_speeds_are_the_known_factors_of_two_machines():
+    """Known answer: dt and e2dt run on machine a at their profiles and on machine b at half of
+    them (with a spread of +-10 % per run about it, the same on both arms); b's speed is 0.5 and
+    each arm's profile at speed 1 its truth; machine c, sharing no arm, takes b's speed; the plan
+    prices at this machine's speed where it has runs, else at the latest runs' machine's."""
+    from harness.plan.machine_speed import fit_speeds
+
+    runs = []
+    for i, method in enumerate(("dt", "e2dt")):
+        runs += [_speed_run(method, 0, "a", 1 + i, 1.0), _speed_run(method, 1, "a", 3 + i, 1.0)]
+        runs += [_speed_run(method, 2, "b", 5 + i, 0.5 * 1.1), _speed_run(method, 3, "b", 7 + i, 0.5 / 1.1)]
+    runs.append(_speed_run("dt", 0, "c", 9, 0.3, task="lift"))
+    budgets = {"nut_assembly": MEDIUM, "lift": MEDIUM}
+    speeds = fit_speeds(runs, budgets)
+    assert speeds.speed["boot a"] == pytest.approx(1.0) and speeds.speed["boot b"] == pytest.approx(0.5)
+    assert speeds.speed["boot c"] == pytest.approx(0.5) and speeds.latest == "boot c"
+    for method in ("dt", "e2dt"):
+        p = speeds.profiles[(method, "nut_assembly")]
+        # the parts' mean over a's two runs (1, 1) and b's two divided by 0.5 (1.1, 1/1.1)
+        assert (p.offline_s, p.online_s, p.eval_s_per_episode) == pytest.approx(tuple(v * (2 + 1.1 + 1 / 1.1) / 4 for v in PROFILE[method]))
+    assert speeds.current(boot="b") == ("boot b", pytest.approx(0.5))
+    assert speeds.current(boot="elsewhere") == ("boot c", pytest.approx(0.5))
+
+
+def test_the_plans_wall_time_runs_at_the_machines_speed(tmp_path, capsys):
+    """The same arms on two machines (boot ids), the second running every run at twice the first's
+    wall: a plan priced on the first (this boot) costs half what it costs on the second (the
+    latest runs' machine, when this one made none); the profiles printed are at that speed."""
+    from harness.plan.machine_speed import this_boot
+
+    here = this_boot() or "this-boot"
+    for seed, method in enumerate(("dt", "e2dt") * 2):
+        _timed_run(tmp_path, method, seed, f"2026-12-21T{10 + seed:02d}:00:00+00:00", f"2026-12-21T{10 + seed:02d}:30:00+00:00", 1.0, boot=here)
+        _timed_run(tmp_path, method, seed + 10, f"2026-12-22T{10 + seed:02d}:00:00+00:00", f"2026-12-22T{10 + seed:02d}:30:00+00:00", 2.0, boot="another")
+    main(["plan", "--method", "dt,e2dt", "--task", "nut_assembly", "--budget", "medium", "--effect", "0.15", "--seeds", "3", "--workers", "1", "--records", str(tmp_path)])
+    out = capsys.readouterr().out.splitlines()
+    unit = {m: sum(PROFILE[m][:2]) + 140 * PROFILE[m][2] for m in PROFILE}  # medium: 2 x 20 + 100 episodes
+    factor = 1.0 if this_boot() else 2.0  # without a boot id the plan cannot know it is on the first
+    assert out[-1].endswith(f"6 runs, about {format_duration(factor * 3 * (unit['dt'] + unit['e2dt']))} with 1 worker(s)")
+    offline, online, per_episode = (factor * v for v in PROFILE["dt"])
+    assert f"  dt on nut_assembly: offline {format_duration(offline)}, online {format_duration(online)}, evaluation {per_episode:.1f} s an episode (4 runs)" in out
+    speed = next(line for line in out if line.startswith("machine speed: "))
+    assert (f"this machine's speed (boot {here})" if this_boot() else "the speed of the latest runs' machine (boot another;") in speed
+    assert "boot another 2.00 (4 runs)" in speed
 
 
 def test_a_set_variant_is_an_arm_of_its_own_and_borrows_its_methods_profile(tmp_path, capsys):

@@ -90,9 +90,9 @@ def plan_command(
     """Seeds x final-evaluation episodes for 80% power to detect --effect, and the wall time with --workers."""
     from harness.plan.arms import arm
     from harness.plan.design import Comparison, Design, cheapest, designs, weakest_power
-    from harness.plan.machine_pace import pace_checks, recent_pace
+    from harness.plan.machine_speed import at_speed, fit_speeds, records_for_speed, speed_line
     from harness.plan.records import arm_records, default_sources
-    from harness.plan.run_cost import borrow_missing, makespan, run_profile
+    from harness.plan.run_cost import borrow_missing, makespan
     from harness.plan.wall_backtest import backtest_lines, wall_backtest
     from harness.protocol.budget import get_budget
     from harness.registry import get_task
@@ -107,28 +107,28 @@ def plan_command(
     found = arm_records(sources, budget, methods, tasks, protocols)
     arms = {key: arm(*key, found[key], budget) for key in found}
     horizons = {task: b.horizon_for(task, get_task(task).default_horizon) for task, b in calibrated.items()}
-    profiles = borrow_missing({key: run_profile(found[key].profile_runs) for key in found}, horizons)
-    judged_by = pace_checks(sources, budget)  # every arm of the records: the pace is the machine's
-    checks = wall_backtest(found, calibrated, horizons, pace_from=judged_by)
-    pace = recent_pace(judged_by)
+    fit_runs, fit_budgets = records_for_speed(sources, budget)  # every arm of the records: the speed is the machine's
+    speeds = fit_speeds(fit_runs, {**fit_budgets, **calibrated})
+    _, factor = speeds.current()
+    profiles = borrow_missing({key: at_speed(speeds.profiles.get(key), factor) for key in found}, horizons)
     baseline = methods[0]
     comparisons = [Comparison(t, m, baseline, arms[(m, t)].model, arms[(baseline, t)].model) for t in tasks for m in methods[1:]]
 
     def grid_wall_s(seeds: int, episodes: int) -> float:
         if any(p is None for p in profiles.values()):
             return math.nan
-        return pace.factor * makespan([p.wall_s(profile, episodes) for p in profiles.values() if p is not None for _ in range(seeds)], workers)
+        return makespan([p.wall_s(profile, episodes) for p in profiles.values() if p is not None for _ in range(seeds)], workers)
 
     table = designs(comparisons, effect, profile.eval_episodes, grid_wall_s)
     best = cheapest(table)
-    for line in plan_lines(methods, tasks, budget, effect, workers, arms, profiles, pace, table, best, profile.eval_episodes):
+    for line in plan_lines(methods, tasks, budget, effect, workers, arms, profiles, speed_line(speeds), table, best, profile.eval_episodes):
         typer.echo(line)
     if seeds is not None:
         episodes = profile.final_episodes
         given = Design(seeds, episodes, weakest_power(comparisons, effect, seeds, episodes), grid_wall_s(seeds, episodes))
         typer.echo(given_design_line(given, len(methods) * len(tasks), workers, budget))
     if backtest:
-        for line in backtest_lines(checks):
+        for line in backtest_lines(wall_backtest(found, calibrated, horizons, fit_runs, fit_budgets)):
             typer.echo(line)
 
 
@@ -140,7 +140,7 @@ def given_design_line(d, arms: int, workers: int, budget: str) -> str:
     return f"--seeds {d.seeds}: {d.seeds} seeds x {d.episodes} final-evaluation episodes ({budget}'s) a run: power {100 * d.power:.0f}% for the weakest comparison, {arms * d.seeds} runs, {wall}"
 
 
-def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, pace, table, best, eval_episodes) -> list[str]:
+def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, speed, table, best, eval_episodes) -> list[str]:
     """What `harness plan` prints."""
     from harness.plan.design import MAX_EPISODES, MAX_SEEDS
     from harness.plan.run_cost import format_duration
@@ -151,7 +151,8 @@ def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, pace, ta
         "variance, two levels (the spread of seeds' true rates, and binomial noise over the final evaluation's episodes):",
     ]
     lines += [f"  {a.method} on {a.task}: {a.said}" for a in arms.values()]
-    lines.append("run profile (mean over the records' runs, at the concurrency they ran with):")
+    lines.append(speed)
+    lines.append("run profile (the mean of the records' runs, each divided by its machine's speed, at the speed above; at the concurrency they ran with):")
     for (method, task), p in profiles.items():
         lines.append(
             f"  {method} on {task}: "
@@ -162,7 +163,6 @@ def plan_lines(methods, tasks, budget, effect, workers, arms, profiles, pace, ta
                 + (f"; borrowed: none of its own, from {p.borrowed})" if p.borrowed else ")")
             )
         )
-    lines.append(f"machine pace: {pace.said()}")
     if best is None:
         lines.append(f"no design up to {MAX_SEEDS} seeds x {MAX_EPISODES} final episodes reaches 80% power for {100 * effect:.1f} points: the between-seed spread alone is too large")
         return lines

@@ -51,6 +51,7 @@ class PlanRun:
     wall_s: float = math.nan  # summary.json
     started: str = ""  # status.json: the first start (started_at, or the earliest resumed_at), ISO; "": not recorded
     finished: str = ""  # status.json finished_at
+    boot: str = ""  # status.json segments[0]["boot"]: the boot id of the machine that started it; "": not recorded
 
     @property
     def has_profile(self) -> bool:
@@ -100,7 +101,14 @@ def _run(folder: RunFolder, source: Path, method: str, task: str, seed: int) -> 
         float(summary.get("wall_s", math.nan)),
         min(starts, default=""),
         str(status.get("finished_at") or ""),
+        _boot(status),
     )
+
+
+def _boot(status: dict[str, Any]) -> str:
+    segments = status.get("segments")
+    first = segments[0] if isinstance(segments, list) and segments and isinstance(segments[0], dict) else {}
+    return str(first.get("boot") or "")
 
 
 def read_runs(source: Path, budget: str, methods: list[str], tasks: list[str], protocols: dict[str, dict[str, Any]]) -> tuple[list[PlanRun], list[tuple[str, str]]]:

@@ -1,11 +1,12 @@
 """Wall time of a planned grid, from the run profiles the records hold (harness/plan/records.py).
 
-A run of a method on a task with `final` final-evaluation episodes takes, on average over the
-records' runs, offline + online + (seconds per evaluation episode) x (episodes of the budget's
-earlier evaluations + final). The grid's runs (methods x tasks x seeds) go to N workers longest
-first, each to the worker free soonest (LPT scheduling); the grid's wall time is the last to end.
-The per-run times are those recorded, with whatever ran beside them then (the reference
-benchmark's: two runs at a time on 2 cores).
+A run of a method on a task with `final` final-evaluation episodes takes offline + online +
+(seconds per evaluation episode) x (episodes of the budget's earlier evaluations + final), its
+profile; the plan's profiles are the records' runs at one machine's speed (machine_speed.py).
+The grid's runs (methods x tasks x seeds) go to N workers longest first, each to the worker free
+soonest (LPT scheduling); the grid's wall time is the last to end. The per-run times are those
+recorded, with whatever ran beside them then (the reference benchmark's: two runs at a time on
+2 cores).
 
 An arm of the plan without a profile of its own borrows one (`borrow_missing`), so that a grid of
 new arms still gets a wall time: a `--set` variant (method[key=value,...]) first from its method

@@ -1,7 +1,7 @@
 """The device a run was recorded on, per segment (the first start and every resume).
 
 status.json's `segments` list has one entry per process that ran the run: when it started,
-the host, the device (`cpu` / `cuda`, and the GPU's name), the CPU's model and the instruction
+the host and its boot id, the device (`cpu` / `cuda`, and the GPU's name), the CPU's model and the instruction
 set torch dispatches its CPU kernels to (`cpu_capability`: AVX512, AVX2, ...), determinism,
 torch threads and the simulator backends. A resume whose device or sim backend differs from the last segment's would
 mix two devices' numerics in one run's records (a Slurm requeue on a CPU node, `--device auto`
@@ -36,6 +36,7 @@ def new_segment(device: str, deterministic: bool, torch_threads: int, sim_backen
     segment: dict[str, Any] = {
         "at": datetime.now(UTC).isoformat(timespec="seconds"),
         "host": socket.gethostname(),
+        "boot": boot_id(),
         "device": device,
         "cpu": cpu_model(),
         "cpu_capability": torch.backends.cpu.get_cpu_capability(),
@@ -47,6 +48,16 @@ def new_segment(device: str, deterministic: bool, torch_threads: int, sim_backen
     if device == "cuda":
         segment["gpu"] = torch.cuda.get_device_name()
     return segment
+
+
+def boot_id() -> str:
+    """This boot's id (Linux /proc/sys/kernel/random/boot_id; "" elsewhere): runs with one boot id
+    ran on one machine as it was booted then (`harness plan` fits a speed per machine)."""
+    try:
+        with open("/proc/sys/kernel/random/boot_id", encoding="utf-8") as handle:
+            return handle.read().strip()
+    except OSError:
+        return ""
 
 
 def cpu_model() -> str:
