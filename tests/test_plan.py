@@ -240,6 +240,8 @@ def test_machine_speeds_are_the_known_factors_of_two_machines():
     them (with a spread of +-10 % per run about it, the same on both arms); b's speed is 0.5 and
     each arm's profile at speed 1 its truth; machine c, sharing no arm, takes b's speed; the plan
     prices at this machine's speed where it has runs, else at the latest runs' machine's."""
+    from dataclasses import replace
+
     from harness.plan.machine_speed import fit_speeds
 
     runs = []
@@ -257,6 +259,9 @@ def test_machine_speeds_are_the_known_factors_of_two_machines():
         assert (p.offline_s, p.online_s, p.eval_s_per_episode) == pytest.approx(tuple(v * (2 + 1.1 + 1 / 1.1) / 4 for v in PROFILE[method]))
     assert speeds.current(boot="b") == ("boot b", pytest.approx(0.5))
     assert speeds.current(boot="elsewhere") == ("boot c", pytest.approx(0.5))
+    untimed = [_speed_run("dt", 0, "a", 1, 1.0)]
+    untimed[0] = replace(untimed[0], wall_s=math.nan)  # no wall, so no profile to fit: speed 1, no machine
+    assert fit_speeds(untimed, budgets).speed == {} and fit_speeds([], budgets).of("boot a") == 1.0
 
 
 def test_the_plans_wall_time_runs_at_the_machines_speed(tmp_path, capsys):

@@ -74,6 +74,8 @@ def fit_speeds(runs: list[PlanRun], budgets: dict[str, Budget]) -> MachineSpeeds
     """The two-factor fit (module docstring) of the runs that have a profile and a wall; `budgets`:
     task -> its profile as it calibrates it (each run's episodes: the earlier evaluations' + its final)."""
     kept = [r for r in runs if r.has_profile and math.isfinite(r.wall_s) and r.wall_s > 0 and r.task in budgets]
+    if not kept:
+        return MachineSpeeds({}, {}, "", {})
     arms = sorted({(r.method, r.task) for r in kept})
     by_arm = {a: [r for r in kept if (r.method, r.task) == a] for a in arms}
     machines = sorted({machine_of(r) for r in kept}, key=lambda m: min(r.started for r in kept if machine_of(r) == m))
