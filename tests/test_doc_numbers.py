@@ -369,6 +369,11 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     assert (
         f"Quality-Only ends at {ours_qo} % and Diversity-Only at {do[2].split(' vs ')[1]} % against E²DT's {e2dt_qo} % (P(E²DT > each) {qo[4]} and {do[4]}: not detected)"
     ) in text
+    block_beta = next(r for r in rows if r[0] == "BlockStack — E²DT (is_exponent=0.5)")
+    block_relo = claims["Table I — BlockStack: E²DT > ReLo (success %)"]
+    assert block_beta[1] == block_relo[3] == "5 / 5" and block_relo[-1] == "**not detected**"
+    assert f"E²DT at β = 0.5 ends at {block_beta[2].split(' / ')[0]} % (P(E²DT > DT) = {block_beta[4]}: DT beats it as well)" in text and block_beta[5] == "**DT beats E²DT**"
+    assert f"ReLo at {block_relo[2].split(' vs ')[1]} % (E²DT > ReLo not detected, P = {block_relo[4]})" in text
     relo = claims["Table I — NutAsm: E²DT > ReLo (success %)"]
     assert relo[3] == "5 / 5" and relo[-1] == "**not detected**"
     assert f"ReLo ends at {relo[2].split(' vs ')[1]} % (P(E²DT > ReLo) {relo[4]}: not detected)" in text
@@ -386,7 +391,9 @@ def test_readme_claims_table_is_the_rendered_summary():
     text = _flat("README.md")
     redundancy, diversity = "Table III — NutAsm: E²DT < DT (redundancy %)", "Table III — NutAsm: E²DT > E²DT Quality-Only (diversity)"
     her = "Table I — NutAsm: E²DT > HER† (success %)"
-    assert sorted(reproducing) == sorted([redundancy, diversity, her]), sorted(reproducing)
+    her_block = "Table I — BlockStack: E²DT > HER† (success %)"
+    assert sorted(reproducing) == sorted([redundancy, diversity, her, her_block]), sorted(reproducing)
+    assert f"E²DT > HER† on Block Stack likewise ({reproducing[her_block][2].replace(' vs ', ' against ')} %)" in text
     ours = [reproducing[k][2].split(" vs ") for k in (redundancy, diversity, her)]
     assert f"(E²DT's selected windows {ours[0][0]} % redundant against uniform replay's {ours[0][1]} %)" in text
     assert f"(diversity {ours[1][0]} against Quality-Only's {ours[1][1]})" in text
