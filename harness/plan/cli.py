@@ -90,8 +90,8 @@ def plan_command(
     """Seeds x final-evaluation episodes for 80% power to detect --effect, and the wall time with --workers."""
     from harness.plan.arms import arm
     from harness.plan.design import Comparison, Design, cheapest, designs, weakest_power
-    from harness.plan.machine_speed import at_speed, fit_speeds, records_for_speed, speed_line
-    from harness.plan.records import arm_records, default_sources
+    from harness.plan.machine_speed import at_speed, fit_speeds, read_records, speed_line
+    from harness.plan.records import default_sources
     from harness.plan.run_cost import borrow_missing, makespan
     from harness.plan.wall_backtest import backtest_lines, wall_backtest
     from harness.protocol.budget import get_budget
@@ -102,13 +102,12 @@ def plan_command(
     methods = list(dict.fromkeys(arm_name(m) for m in methods))
     profile = get_budget(budget)
     sources = list(records) if records else default_sources()
-    calibrated = {task: get_budget(budget, get_task(task)) for task in tasks}  # the profile as each task calibrates it
-    protocols = {task: b.to_dict() for task, b in calibrated.items()}
-    found = arm_records(sources, budget, methods, tasks, protocols)
+    # the plan's arms, and every arm of the records for the speed fit (the speed is the machine's), in one read
+    found, fit_runs, budgets = read_records(sources, budget, methods, tasks)
+    calibrated = {task: budgets[task] for task in tasks}  # the profile as each task calibrates it
     arms = {key: arm(*key, found[key], budget) for key in found}
     horizons = {task: b.horizon_for(task, get_task(task).default_horizon) for task, b in calibrated.items()}
-    fit_runs, fit_budgets = records_for_speed(sources, budget)  # every arm of the records: the speed is the machine's
-    speeds = fit_speeds(fit_runs, {**fit_budgets, **calibrated})
+    speeds = fit_speeds(fit_runs, budgets)
     _, factor = speeds.current()
     profiles = borrow_missing({key: at_speed(speeds.profiles.get(key), factor) for key in found}, horizons)
     baseline = methods[0]
@@ -128,7 +127,7 @@ def plan_command(
         given = Design(seeds, episodes, weakest_power(comparisons, effect, seeds, episodes), grid_wall_s(seeds, episodes))
         typer.echo(given_design_line(given, len(methods) * len(tasks), workers, budget))
     if backtest:
-        for line in backtest_lines(wall_backtest(found, calibrated, horizons, fit_runs, fit_budgets)):
+        for line in backtest_lines(wall_backtest(found, calibrated, horizons, fit_runs, budgets)):
             typer.echo(line)
 
 

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.plan.records import PlanRun
+from harness.plan.records import ArmRecords, PlanRun
 from harness.plan.run_cost import RunProfile
 from harness.protocol.budget import Budget
 from harness.records.device_segments import boot_id as this_boot
@@ -56,8 +56,9 @@ class MachineSpeeds:
         return self.speed.get(machine, self.speed.get(self.latest, 1.0))
 
     def current(self, boot: str | None = None) -> tuple[str, float]:
-        """The machine the plan prices at: this boot's where the records hold its runs, else the latest runs'."""
-        here = f"boot {boot if boot is not None else this_boot()}"
+        """The machine the plan prices at: this boot's (default: this machine's) where the records
+        hold its runs, else the latest runs'."""
+        here = f"boot {this_boot() if boot is None else boot}"
         return (here, self.speed[here]) if here in self.speed else (self.latest, self.of(self.latest))
 
 
@@ -76,26 +77,29 @@ def fit_speeds(runs: list[PlanRun], budgets: dict[str, Budget]) -> MachineSpeeds
     kept = [r for r in runs if r.has_profile and math.isfinite(r.wall_s) and r.wall_s > 0 and r.task in budgets]
     if not kept:
         return MachineSpeeds({}, {}, "", {})
+    on = [machine_of(r) for r in kept]  # each kept run's machine, in kept's order
     arms = sorted({(r.method, r.task) for r in kept})
-    by_arm = {a: [r for r in kept if (r.method, r.task) == a] for a in arms}
-    machines = sorted({machine_of(r) for r in kept}, key=lambda m: min(r.started for r in kept if machine_of(r) == m))
-    by_machine = {m: [r for r in kept if machine_of(r) == m] for m in machines}
+    by_arm = {a: [(r, m) for r, m in zip(kept, on, strict=True) if (r.method, r.task) == a] for a in arms}
+    machines = sorted(set(on), key=lambda m: min(r.started for r, rm in zip(kept, on, strict=True) if rm == m))
+    by_machine = {m: [r for r, rm in zip(kept, on, strict=True) if rm == m] for m in machines}
     speed = dict.fromkeys(machines, 1.0)
-    profiles: dict[tuple[str, str], RunProfile] = {}
+
+    def unit_profiles() -> dict[tuple[str, str], RunProfile]:
+        return {a: _profile([_parts(r) / speed[m] for r, m in rms], len(rms)) for a, rms in by_arm.items()}
+
     # a machine's speed is read off the arms it shares with another machine; one that shares none
     # takes the speed of the machine before it (its runs then stand for their arms' profiles)
-    linking = {a for a, rs in by_arm.items() if len({machine_of(r) for r in rs}) > 1}
-    for _ in range(ROUNDS if linking else 1):
-        profiles = {a: _profile([_parts(r) / speed[machine_of(r)] for r in rs], len(rs)) for a, rs in by_arm.items()}
+    linking = {a for a, rms in by_arm.items() if len({m for _, m in rms}) > 1}
+    profiles = unit_profiles()
+    for _ in range(ROUNDS if linking else 0):
         for i, m in enumerate(machines):
             logs = [math.log(r.wall_s / profiles[(r.method, r.task)].wall_s(budgets[r.task], int(r.final_episodes))) for r in by_machine[m] if (r.method, r.task) in linking]
             speed[m] = math.exp(sum(logs) / len(logs)) if logs else (speed[machines[i - 1]] if i else 1.0)
         anchor = speed[machines[0]]
         speed = {m: v / anchor for m, v in speed.items()}
-    if linking:
-        profiles = {a: _profile([_parts(r) / speed[machine_of(r)] for r in rs], len(rs)) for a, rs in by_arm.items()}
-    timed = [r for r in kept if r.finished]
-    latest = machine_of(max(timed, key=lambda r: r.finished)) if timed else (machines[-1] if machines else "")
+        profiles = unit_profiles()
+    timed = [(r, m) for r, m in zip(kept, on, strict=True) if r.finished]
+    latest = max(timed, key=lambda rm: rm[0].finished)[1] if timed else machines[-1]
     return MachineSpeeds(speed, {m: len(rs) for m, rs in by_machine.items()}, latest, profiles)
 
 
@@ -110,26 +114,29 @@ def speed_line(speeds: MachineSpeeds, boot: str | None = None) -> str:
     """What the plan says about the speed it prices at."""
     if not speeds.speed:
         return "machine speed: no timed run in the records: wall times at the profiles as recorded"
+    boot = this_boot() if boot is None else boot
     machine, factor = speeds.current(boot)
     if len(speeds.speed) == 1:
         return f"machine speed: the records' runs are of one machine ({machine or 'not recorded'}, {speeds.runs.get(machine, 0)} runs): wall times at its speed"
-    here = machine == f"boot {boot if boot is not None else this_boot()}"
-    where = f"this machine's speed ({machine})" if here else f"the speed of the latest runs' machine ({machine}; this one made none of the records' runs)"
+    where = f"this machine's speed ({machine})" if machine == f"boot {boot}" else f"the speed of the latest runs' machine ({machine}; this one made none of the records' runs)"
     others = ", ".join(f"{m} {v:.2f} ({speeds.runs[m]} runs)" for m, v in speeds.speed.items())
     return f"machine speed: wall times at {where}, {factor:.2f} x the records' first machine's; the records' machines: {others}"
 
 
-def records_for_speed(sources: list[Path], budget: str) -> tuple[list[PlanRun], dict[str, Budget]]:
-    """The runs the speeds are fitted on: every arm's profile runs (records.arm_records: each arm
-    from one source, only runs under today's budget fields) of every arm with runs of `budget`
-    in `sources` on a task this harness knows; and each of their tasks' profile as it calibrates it."""
+def read_records(sources: list[Path], budget: str, methods: list[str], tasks: list[str]) -> tuple[dict[tuple[str, str], ArmRecords], list[PlanRun], dict[str, Budget]]:
+    """One read of the records for the plan and its speed fit: the plan's arms (records.arm_records,
+    in methods x tasks order); every recorded arm's profile runs (each arm from one source, only
+    runs under today's budget fields) on a task this harness knows, what the speeds are fitted on;
+    and each of those tasks' profile as it calibrates it."""
     from harness.plan.records import arm_records, recorded_arms
     from harness.protocol.budget import get_budget
     from harness.registry import get_task, task_names
 
     known = set(task_names())
-    arms = [(m, t) for m, t in recorded_arms(sources, budget) if t in known]
-    tasks = sorted({t for _, t in arms})
-    budgets = {t: get_budget(budget, get_task(t)) for t in tasks}
-    found = arm_records(sources, budget, sorted({m for m, _ in arms}), tasks, {t: b.to_dict() for t, b in budgets.items()})
-    return [r for key in arms for r in found[key].profile_runs], budgets
+    recorded = [(m, t) for m, t in recorded_arms(sources, budget) if t in known]
+    all_methods = list(dict.fromkeys([*methods, *(m for m, _ in recorded)]))
+    all_tasks = list(dict.fromkeys([*tasks, *(t for _, t in recorded)]))
+    budgets = {t: get_budget(budget, get_task(t)) for t in all_tasks}
+    found = arm_records(sources, budget, all_methods, all_tasks, {t: b.to_dict() for t, b in budgets.items()})
+    plan = {(m, t): found[(m, t)] for m in methods for t in tasks}
+    return plan, [r for key in recorded for r in found[key].profile_runs], budgets

@@ -33,7 +33,7 @@ def wall_backtest(
     arms: dict[tuple[str, str], ArmRecords], budgets: dict[str, Budget], horizons: dict[str, int], fit_runs: list[PlanRun] | None = None, fit_budgets: dict[str, Budget] | None = None
 ) -> list[WallCheck]:
     """One WallCheck per predictable run of `arms` (their profile runs), in the order they started;
-    the speeds fitted on `fit_runs` (machine_speed.records_for_speed: every arm's; default the
+    the speeds fitted on `fit_runs` (machine_speed.read_records: every arm's; default the
     plan's arms' own runs) finished before each run started."""
     runs = sorted((r for a in arms.values() for r in a.profile_runs if r.started), key=lambda r: (r.started, r.method, r.task, r.seed))
     pool = fit_runs if fit_runs is not None else [r for a in arms.values() for r in a.profile_runs]
