@@ -11,14 +11,17 @@
 # is 0.5x-1.5x its default 10,000 at its scale; 2x (1,200 here) lies beyond it on purpose, so that
 # a drop outside the paper's band could be seen. H 5 / 10 / 20 are window lengths in env steps
 # (nut_assembly's horizon of 300 steps leaves every one many windows an episode).
-# 11 distinct points (the baseline shared with every grid at its default) x 3 seeds = 33 runs;
-# the baseline's are the default-variant e2dt runs, seeds 0-2 (reused when done, as v2's are).
+# eta adds 0.6 and 0.8 to the issue's {0.3, 0.5, 0.7, 0.9}: the paper's "stable for eta in [0.6, 0.8]"
+# is judged on the swept values inside its range (harness/report/paper_claims.py), and the issue's
+# grid has only 0.7 there. 13 distinct points (the baseline shared with every grid at its default)
+# x 3 seeds = 39 runs; the baseline's are the default-variant e2dt runs, seeds 0-2 (reused when
+# done, as v2's are), so 36 to run.
 description: E²DT sensitivity to k/N, eta, H and K at medium (issue 32, item 4)
 method: e2dt
 task: nut_assembly
 budget: medium
 mode: grid
-trials: 11
+trials: 13
 seeds_per_trial: 3
 params:
   k_over_n:
@@ -28,7 +31,7 @@ params:
   eta:
     low: 0.3
     high: 0.9
-    grid: [0.3, 0.5, 0.7, 0.9]
+    grid: [0.3, 0.5, 0.6, 0.7, 0.8, 0.9]
   H:
     choices: [5, 10, 20]
   K:

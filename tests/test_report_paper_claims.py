@@ -32,7 +32,7 @@ def records(tmp_path_factory):
     ManiSkill's stand-in; one e2dt eta sweep trial."""
     results = tmp_path_factory.mktemp("claims")
     for seed in range(5):
-        write_run(results, "e2dt", "nut_assembly", seed, (0.3, 0.5, 0.8 + 0.02 * seed), selection=selection_rows([0.05, 0.05], [0.4, 0.4]))
+        write_run(results, "e2dt", "nut_assembly", seed, (0.3, 0.5, 0.8 + 0.02 * seed), selection=selection_rows([0.05, 0.05], [0.4, 0.4]), config={"H": 10})
         write_run(results, "dt", "nut_assembly", seed, (0.1, 0.1, 0.1 + 0.02 * seed), selection=selection_rows([0.6, 0.6], [0.05, 0.05]))
         write_run(results, "e2dt-quality-only", "nut_assembly", seed, (0.5, 0.9, 0.95 + 0.01 * seed), selection=selection_rows([0.7, 0.7], [0.06, 0.06]))
         for method in ("e2dt", "dt"):
@@ -44,7 +44,7 @@ def records(tmp_path_factory):
         write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, eta_08), overrides={"eta": 0.8})
         write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, k_01), overrides={"k_over_n": 0.1})
         write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, k_02), overrides={"k_over_n": 0.2})
-        write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, 0.3), overrides={"H": 20})
+        write_run(results, "e2dt", "nut_assembly", 10 + seed, (0.0, 0.1, 0.3), overrides={"H": 20}, selection=selection_rows([0.1, 0.1], [0.2 + 0.01 * seed] * 2))
     return results
 
 
@@ -88,7 +88,10 @@ def test_sensitivity_statements_are_judged_on_the_sweep_points_inside_their_rang
     assert eta[1:3] == ["0.6: 55.0, 0.8: 53.5", "2 / 2"] and eta[5] == "**holds**"
     k = rows["Sensitivity: performance remains stable for k/N in [0.08, 0.20]"]
     assert k[5] == "**does not hold: 0.1 and 0.2 differ, P(0.2 better) = 0.00 [0.00, 0.00]**"
-    assert rows["Sensitivity: a larger H improves temporal consistency but may reduce the candidate pool's diversity"][5] == "**not judged: the records measure no temporal consistency**"
+    # H: the sweep's H = 20 runs against the default-variant runs at e2dt's default H (their selection diversity 0.4)
+    h = rows["Sensitivity: a larger H improves temporal consistency but may reduce the candidate pool's diversity"]
+    assert h[5].startswith("**holds in part: the selection's diversity falls with H (0.400 at H = ") and "0.205 at 20, P(H = " in h[5]
+    assert h[5].endswith("more diverse) = 1.00 [1.00, 1.00]); temporal consistency is not measured**")
     assert rows["Sensitivity: K in [5k, 15k] balances computation against buffer-drift tracking"][5] == "**not run**"
 
 
@@ -100,6 +103,29 @@ def test_a_stability_statement_needs_two_values_in_its_range(records, tmp_path):
     assert judge_statement("eta", "stable", None, REPS).verdict == "not run"
 
 
+def test_h_is_judged_on_the_selections_diversity_and_k_as_a_stability_range_about_its_default():
+    from harness.report.paper_claims import judge_statement, statement_column
+
+    success = {5.0: [10.0, 12.0, 11.0], 10.0: [12.0, 13.0, 11.0], 20.0: [9.0, 10.0, 12.0]}
+    falls = judge_statement("H", "h", success, REPS, {5.0: [0.50, 0.52, 0.51], 10.0: [0.40, 0.41, 0.42], 20.0: [0.30, 0.31, 0.29]})
+    assert falls.verdict == "holds in part: the selection's diversity falls with H (0.510 at H = 5, 0.300 at 20, P(H = 5 more diverse) = 1.00 [1.00, 1.00]); temporal consistency is not measured"
+    assert statement_column(falls.verdict) == "not measured"  # half of the statement is not measured
+    rises = judge_statement("H", "h", success, REPS, {5.0: [0.30, 0.31], 20.0: [0.50, 0.52]})
+    assert rises.verdict.startswith("does not hold: the selection's diversity rises with H") and statement_column(rises.verdict) == "reversed"
+    mixed = judge_statement("H", "h", success, REPS, {5.0: [0.30, 0.50], 20.0: [0.31, 0.49]})
+    assert mixed.verdict.startswith("not detected: the selection's diversity (0.400 at H = 5, 0.400 at 20") and statement_column(mixed.verdict) == "not detected"
+    assert judge_statement("H", "h", success, REPS, {20.0: [0.3, 0.3]}).verdict.startswith("cannot be judged: diversity at 1 swept value(s) of H")
+    assert judge_statement("H", "h", success, REPS, {5.0: [0.3], 20.0: [0.5, 0.4]}).verdict == "too few seeds"
+    # K at 300 / 600 / 1200 updates with the default 600: [300, 900] holds 300 and 600; 1200 lies outside
+    k_runs = {300.0: [10.0, 12.0, 11.0], 600.0: [11.0, 12.0, 10.0], 1200.0: [40.0, 42.0, 41.0]}
+    stable = judge_statement("K", "k", k_runs, REPS, default=600.0)
+    assert stable.verdict == "holds in part: success stable for K in [300, 900] (0.5–1.5 × the default 600); buffer-drift tracking is not measured"
+    assert sorted(stable.runs_at) == [300.0, 600.0] and statement_column(stable.verdict) == "not measured"
+    apart = judge_statement("K", "k", k_runs, REPS, default=1000.0)  # [500, 1500]: 600 and 1200
+    assert apart.verdict == "does not hold: 600 and 1200 differ, P(1200 better) = 1.00 [1.00, 1.00]"
+    assert judge_statement("K", "k", k_runs, REPS).verdict == "cannot be judged: the records' runs hold no default K"
+
+
 def test_the_summary_counts_every_claim_once(report):
     summary = _rows(report.files["tables/paper_claims_summary.md"].decode())
     claims = paper_claims(load_paper_values(DEFAULT_FILE))
@@ -109,7 +135,7 @@ def test_the_summary_counts_every_claim_once(report):
         assert int(counts[0]) == sum(int(c) for c in counts[1 : 1 + len(VERDICTS)])
     assert summary["Table I — NutAsm"][:6] == ["6", "1", "0", "0", "0", "5"]  # vs DT reproduces; no baseline has runs
     assert summary["Table III — NutAsm"][:6] == ["5", "3", "0", "1", "1", "0"]
-    assert summary["Sensitivity statements"][:6] == ["4", "1", "0", "1", "0", "2"]  # eta holds, k/N does not, H not judged, K not run
+    assert summary["Sensitivity statements"][:6] == ["4", "1", "0", "1", "0", "2"]  # eta holds, k/N does not, H holds in part, K not run
 
 
 def test_without_compare_paper_there_is_no_claims_section(records, tmp_path):

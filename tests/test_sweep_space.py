@@ -70,14 +70,15 @@ def test_e2dt_space_resolves_against_the_e2dt_config():
 
 
 def test_the_medium_study_is_issue_32s_grid_at_medium():
-    """sweeps/e2dt_sensitivity_medium.yaml: k/N {0.05, 0.1, 0.2, 0.3}, eta {0.3, 0.5, 0.7, 0.9},
-    H {5, 10, 20}, K {300, 600, 1200} updates at medium; 11 distinct points, the baseline first."""
+    """sweeps/e2dt_sensitivity_medium.yaml: k/N {0.05, 0.1, 0.2, 0.3}, eta {0.3, 0.5, 0.7, 0.9} and
+    the ends of the paper's [0.6, 0.8], H {5, 10, 20}, K {300, 600, 1200} updates at medium; 13
+    distinct points, the baseline first."""
     space = load_space(SWEEPS / "e2dt_sensitivity_medium.yaml", "e2dt", "nut_assembly", "medium")
     assert space.defaults == {"k_over_n": 0.1, "eta": 0.7, "H": 10, "K": 600}
     points = one_at_a_time_points(space)
-    assert points[0].params == space.defaults and len(points) == 11
+    assert points[0].params == space.defaults and len(points) == 13
     values = {name: sorted({p.params[name] for p in points}) for name in space.defaults}
-    assert values == {"k_over_n": [0.05, 0.1, 0.2, 0.3], "eta": [0.3, 0.5, 0.7, 0.9], "H": [5, 10, 20], "K": [300, 600, 1200]}
+    assert values == {"k_over_n": [0.05, 0.1, 0.2, 0.3], "eta": [0.3, 0.5, 0.6, 0.7, 0.8, 0.9], "H": [5, 10, 20], "K": [300, 600, 1200]}
     assert all(v == space.defaults[k] for p in points[1:] for k, v in p.params.items() if k != p.varied)
 
 

@@ -19,8 +19,19 @@ task and one metric, the paper's two numbers beside ours:
   Assembly (sweep runs and the default-variant runs at the default value): a stability statement
   holds when no two swept values inside its range differ detectably (every pair's P CI contains
   0.5: "stable as far as these runs can tell", not a proof of flatness), does not hold when a pair
-  does, and cannot be judged with fewer than two values in the range. H's and K's statements name
-  quantities the records do not measure (temporal consistency, buffer-drift tracking): not judged.
+  does, and cannot be judged with fewer than two values in the range. H's and K's statements are
+  judged on the part the records measure, and say which part they do not:
+  - H ("a larger H improves temporal consistency but may reduce the candidate pool's diversity"):
+    the selection's diversity (records.py: each run's mean det(S_Y)^(1/k) over its online refreshes)
+    at the smallest against the largest swept H; it holds in part when the diversity falls
+    detectably (P(smallest H more diverse) CI above 0.5), does not hold when it rises. Each run's
+    diversity is measured in its own windows' embedding and median bandwidth, so it compares
+    how spread each run's selection is in its own terms, not distances in one space. The records
+    hold no measure of temporal consistency.
+  - K ("K in [5k, 15k] balances computation against buffer-drift tracking"): read as the k/N and
+    η statements are, success stable for K in 0.5–1.5 × the default K of the records' runs (the
+    paper's [5k, 15k] about its 10k; the sweep space's `claims:` read it so too); it holds in part
+    when stable there, since the records hold no measure of buffer-drift tracking.
 
 Verdict of "A better than B" on a metric: P(A better than B), rliable's probability of improvement
 over the two methods' per-run values (final success_once; redundancy and diversity as Table III
@@ -72,13 +83,11 @@ SENSITIVITY_STATEMENTS: tuple[tuple[str, str], ...] = (
     ("K", "K in [5k, 15k] balances computation against buffer-drift tracking"),
 )
 STABLE_RANGES: dict[str, tuple[float, float]] = {"k_over_n": (0.08, 0.20), "eta": (0.6, 0.8)}
-# the statements with no range: what the records lack to judge them
-UNJUDGED: dict[str, str] = {
-    "H": "not judged: the records measure no temporal consistency",
-    "K": "not judged: the records measure no buffer-drift tracking",
-}
-# a statement's verdict -> the summary column it counts in
-STATEMENT_COLUMNS = {"holds": "reproduces", "does not hold": "reversed", "too few seeds": "too few seeds"}
+K_STABLE_MULTIPLES = (0.5, 1.5)  # K's range as multiples of its default: the paper's [5k, 15k] about its 10k
+# what the records do not measure of the statements judged in part
+UNMEASURED: dict[str, str] = {"H": "temporal consistency is not measured", "K": "buffer-drift tracking is not measured"}
+# a statement's verdict -> the summary column it counts in ("holds in part": the unmeasured part keeps it from reproducing)
+STATEMENT_COLUMNS = {"holds": "reproduces", "does not hold": "reversed", "not detected": "not detected", "too few seeds": "too few seeds"}
 
 @dataclass(frozen=True)
 class Claim:
@@ -167,19 +176,33 @@ def judge(claim: Claim, main: pd.DataFrame, reps: int) -> Judged:
 class Statement:
     param: str
     text: str
-    verdict: str  # not run / holds / does not hold / too few seeds / cannot be judged: ... / not judged: ...
+    verdict: str  # not run / holds / holds in part: ... / does not hold: ... / not detected: ... / too few seeds / cannot be judged: ...
     runs_at: dict[float, list[float]]  # the values judged (in the range) -> their runs' final success %
 
 
-def judge_statement(param: str, text: str, runs_at: dict[float, list[float]] | None, reps: int) -> Statement:
+def judge_statement(
+    param: str,
+    text: str,
+    runs_at: dict[float, list[float]] | None,
+    reps: int,
+    diversity_at: dict[float, list[float]] | None = None,
+    default: float | None = None,
+) -> Statement:
     """A stability statement ("performance remains stable for p in [lo, hi]") holds when no two swept
     values in the range differ detectably (every pair's P CI contains 0.5), and does not hold when
-    some pair does; the others are not judged. `runs_at`: the sweep's points on the ablation task."""
+    some pair does. K's is judged as one, on 0.5–1.5 × `default` (its default K), and holds in part;
+    H's on `diversity_at` (value -> the runs' selection diversity), smallest against largest H.
+    `runs_at`: the sweep's points on the ablation task (value -> the runs' final success %)."""
     if not runs_at:
         return Statement(param, text, "not run", {})
-    if param not in STABLE_RANGES:
-        return Statement(param, text, UNJUDGED[param], {})
-    low, high = STABLE_RANGES[param]
+    if param == "H":
+        return _judge_h(text, runs_at, diversity_at or {}, reps)
+    if param == "K":
+        if default is None:
+            return Statement(param, text, "cannot be judged: the records' runs hold no default K", {})
+        low, high = K_STABLE_MULTIPLES[0] * default, K_STABLE_MULTIPLES[1] * default
+    else:
+        low, high = STABLE_RANGES[param]
     inside = {v: r for v, r in runs_at.items() if low - 1e-9 <= v <= high + 1e-9}
     if len(inside) < 2:
         return Statement(param, text, f"cannot be judged: {len(inside)} swept value(s) in [{low:g}, {high:g}], stability needs two", inside)
@@ -189,7 +212,29 @@ def judge_statement(param: str, text: str, runs_at: dict[float, list[float]] | N
         p = probability_of_improvement(np.array(inside[b]).reshape(-1, 1), np.array(inside[a]).reshape(-1, 1), reps)
         if side_of_half(p) in ("above", "below"):
             return Statement(param, text, f"does not hold: {a:g} and {b:g} differ, P({b:g} better) = {p.value:.2f} [{p.low:.2f}, {p.high:.2f}]", inside)
+    if param == "K":
+        return Statement(param, text, f"holds in part: success stable for K in [{low:g}, {high:g}] ({K_STABLE_MULTIPLES[0]:g}–{K_STABLE_MULTIPLES[1]:g} × the default {default:g}); {UNMEASURED['K']}", inside)
     return Statement(param, text, "holds", inside)
+
+
+def _judge_h(text: str, runs_at: dict[float, list[float]], diversity_at: dict[float, list[float]], reps: int) -> Statement:
+    """"A larger H ... may reduce the candidate pool's diversity": the selection's diversity at the
+    smallest swept H against the largest; temporal consistency is not measured."""
+    values = sorted(v for v in diversity_at if diversity_at[v])
+    if len(values) < 2:
+        return Statement("H", text, f"cannot be judged: diversity at {len(values)} swept value(s) of H, the comparison needs two; {UNMEASURED['H']}", runs_at)
+    small, large = values[0], values[-1]
+    if min(len(diversity_at[small]), len(diversity_at[large])) < 2:
+        return Statement("H", text, "too few seeds", runs_at)
+    p = probability_of_improvement(np.array(diversity_at[small]).reshape(-1, 1), np.array(diversity_at[large]).reshape(-1, 1), reps)
+    means = f"{np.mean(diversity_at[small]):.3f} at H = {small:g}, {np.mean(diversity_at[large]):.3f} at {large:g}"
+    odds = f"P(H = {small:g} more diverse) = {p.value:.2f} [{p.low:.2f}, {p.high:.2f}]"
+    verdict = {
+        "above": f"holds in part: the selection's diversity falls with H ({means}, {odds}); {UNMEASURED['H']}",
+        "below": f"does not hold: the selection's diversity rises with H ({means}, {odds})",
+        "contains": f"not detected: the selection's diversity ({means}, {odds}); {UNMEASURED['H']}",
+    }.get(side_of_half(p), "too few seeds")
+    return Statement("H", text, verdict, runs_at)
 
 
 def statement_column(verdict: str) -> str:
@@ -238,7 +283,9 @@ def claims_sections(report: Report, sensitivity: SensitivityData, main: pd.DataF
         report.result("paper_claims", c.task, c.better, "probability_better", j.p, n=min(j.n_better, j.n_worse) if j.p is None else None, versus=versus)
         report.result("paper_claims", c.task, c.better, "mde_points_80_power", value=j.mde, n=min(j.n_better, j.n_worse), versus=versus)
     sweep = sensitivity.runs_at.get(ABLATION_TASK, {}) if opts.tasks is None or ABLATION_TASK in opts.tasks else {}
-    statements = [judge_statement(param, text, sweep.get(param), opts.reps) for param, text in SENSITIVITY_STATEMENTS]
+    diversity = sensitivity.diversity_at.get(ABLATION_TASK, {})
+    default_k = sensitivity.defaults.get(ABLATION_TASK, {}).get("K")
+    statements = [judge_statement(param, text, sweep.get(param), opts.reps, diversity.get(param), default_k if param == "K" else None) for param, text in SENSITIVITY_STATEMENTS]
     for st in statements:
         key = f"sensitivity/{st.param}"
         rows.append(Row(key, f"Sensitivity: {st.text}", f"Sensitivity: {_tex(st.text)}"))
@@ -315,8 +362,8 @@ def summary_section(report: Report, judged: list[Judged], statements: list[State
         ci_note=False,
         notes=[
             Note(
-                "Each claim and its numbers: tables/paper_claims.md. Sensitivity statements: reproduces counts those that hold, reversed those that do not, not measured those not run or not judged.",
-                "Each claim and its numbers: tables/paper\\_claims.md. Sensitivity statements: reproduces counts those that hold, reversed those that do not, not measured those not run or not judged.",
+                "Each claim and its numbers: tables/paper_claims.md. Sensitivity statements: reproduces counts those that hold, reversed those that do not, not detected those whose measured part shows no detectable difference, not measured those not run, not judged, or holding only in the part the records measure.",
+                "Each claim and its numbers: tables/paper\\_claims.md. Sensitivity statements: reproduces counts those that hold, reversed those that do not, not detected those whose measured part shows no detectable difference, not measured those not run, not judged, or holding only in the part the records measure.",
             )
         ],
     )

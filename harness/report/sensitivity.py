@@ -71,6 +71,9 @@ class SensitivityData:
     sweep_runs: int = 0
     # task -> param -> value -> the final success (%) of each run at that value (the points' data)
     runs_at: dict[str, dict[str, dict[float, list[float]]]] = field(default_factory=dict)
+    # task -> param -> value -> each run's selection diversity (records.py: the mean over its online
+    # refreshes of det(S_Y)^(1/k)), for the runs at that value that logged one
+    diversity_at: dict[str, dict[str, dict[float, list[float]]]] = field(default_factory=dict)
 
 
 def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], reps: int) -> SensitivityData:
@@ -91,9 +94,11 @@ def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], r
         data.points[task] = {}
         data.defaults[task] = {}
         data.runs_at[task] = {}
+        data.diversity_at[task] = {}
         for param in params_here:
             swept: dict[float, list[float]] = {}
             defaults: dict[float, list[float]] = {}
+            diversity: dict[tuple[bool, float], list[float]] = {}  # (swept?, value) -> runs' diversity
             default_value = None
             for row in task_runs.itertuples():
                 if row.run_id in touched and param in touched[row.run_id]:
@@ -105,6 +110,8 @@ def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], r
                     continue
                 if value is not None:
                     bucket.setdefault(value, []).append(float(row.final_success) * 100)
+                    if _number(row.diversity) is not None:
+                        diversity.setdefault((bucket is swept, value), []).append(float(row.diversity))
             # default-variant runs stand for the default value only where no sweep run set it
             # (a sweep trial at the default value with the same seed would be the same run twice)
             values = swept | {v: runs_at for v, runs_at in defaults.items() if v not in swept}
@@ -115,6 +122,7 @@ def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], r
                     points.append((value, est))
             data.points[task][param] = points
             data.runs_at[task][param] = {v: values[v] for v in sorted(values)}
+            data.diversity_at[task][param] = {v: diversity[(v in swept, v)] for v in sorted(values) if (v in swept, v) in diversity}
             data.defaults[task][param] = default_value
     return data
 
