@@ -28,7 +28,10 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from harness.report.statistics import mean_estimate
 
 REPO = Path(__file__).resolve().parent.parent
 NUMBER = re.compile(r"-?\d[\d,]*(?:\.\d+)?")
@@ -163,12 +166,15 @@ def test_tasks_readme_calibration_rows_match_their_pilots():
     _assert_printed([_numbers(final_cell)[1], _numbers(final_cell)[3]], [sum(final_100) / 5, sum(final_200) / 3], "nut finals")
     _assert_printed(_numbers(wall_cell), [min(minutes_200), max(minutes_200)], "nut 200 logs walls")
 
-    # block_stack at medium: v2's dt runs (reports/reference/records), beside the step-0 pilots (no records)
-    step0, final, minutes = _step0_final_minutes(REPO / "reports/reference/records/medium/block_stack/dt/default")
-    _, _, _, step0_cell, final_cell, wall_cell, _ = rows[("block_stack", "medium")]
-    _assert_printed(_numbers(step0_cell.split("v2's dt runs (38785ab): ")[1])[: len(step0) + 3], [*step0, sum(step0) / len(step0), min(step0), max(step0)], "block_stack v2 step 0")
-    _assert_printed(_numbers(final_cell.split("final episodes: ")[1])[: len(final) + 3], [*final, sum(final) / len(final), min(final), max(final)], "block_stack v2 final")
-    _assert_printed(_numbers(wall_cell.split("; ")[1])[:2], [min(minutes), max(minutes)], "block_stack v2 walls")
+    # block_stack, door_open, pick_place at medium: v2's dt runs (reports/reference/records), beside
+    # the step-0 pilots (no records): per seed, then the mean [95 % CI] of the report's bootstrap
+    for task, commit in (("block_stack", "38785ab"), ("door_open", "e78362e"), ("pick_place", "f3da57d")):
+        step0, final, minutes = _step0_final_minutes(REPO / f"reports/reference/records/medium/{task}/dt/default")
+        _, _, _, step0_cell, final_cell, wall_cell, _ = rows[(task, "medium")]
+        for cell, values, what in ((step0_cell.split(f"v2's dt runs ({commit}): ")[1], step0, "step 0"), (final_cell.split("final episodes: ")[1], final, "final")):
+            ci = mean_estimate(np.array(values))
+            _assert_printed(_numbers(cell)[: len(values) + 3], [*values, ci.value, ci.low, ci.high], f"{task} v2 {what}")
+        _assert_printed(_numbers(wall_cell.split("; ")[1])[:2], [min(minutes), max(minutes)], f"{task} v2 walls")
 
 
 def test_methods_readme_synther_vs_sac_medium_table_matches_the_baselines_records():
