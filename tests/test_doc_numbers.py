@@ -397,9 +397,12 @@ def test_readme_claims_table_is_the_rendered_summary():
     text = _flat("README.md")
     redundancy, diversity = "Table III — NutAsm: E²DT < DT (redundancy %)", "Table III — NutAsm: E²DT > E²DT Quality-Only (diversity)"
     her = "Table I — NutAsm: E²DT > HER† (success %)"
-    her_block = "Table I — BlockStack: E²DT > HER† (success %)"
-    assert sorted(reproducing) == sorted([redundancy, diversity, her, her_block]), sorted(reproducing)
-    assert f"E²DT > HER† on Block Stack likewise ({reproducing[her_block][2].replace(' vs ', ' against ')} %)" in text
+    # E²DT > HER† on the other Table I tasks, named after Nut Assembly's: "likewise on Block Stack (30.4 against 0.0 %)"
+    words = {"BlockStack": "Block Stack", "DoorOpen": "Door Open", "PickPlace": "Pick Place"}
+    her_others = {k: words[k.split(" — ")[1].split(":")[0]] for k in reproducing if k.endswith("E²DT > HER† (success %)") and k != her}
+    assert sorted(reproducing) == sorted([redundancy, diversity, her, *her_others]), sorted(reproducing)
+    likewise = " and ".join(f"{task} ({reproducing[k][2].replace(' vs ', ' against ')} %)" for k, task in her_others.items())
+    assert f"E²DT > HER† likewise on {likewise}" in text, likewise
     ours = [reproducing[k][2].split(" vs ") for k in (redundancy, diversity, her)]
     assert f"(E²DT's selected windows {ours[0][0]} % redundant against uniform replay's {ours[0][1]} %)" in text
     assert f"(diversity {ours[1][0]} against Quality-Only's {ours[1][1]})" in text
