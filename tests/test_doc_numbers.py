@@ -401,7 +401,8 @@ def test_readme_claims_table_is_the_rendered_summary():
     words = {"BlockStack": "Block Stack", "DoorOpen": "Door Open", "PickPlace": "Pick Place"}
     her_others = {k: words[k.split(" — ")[1].split(":")[0]] for k in reproducing if k.endswith("E²DT > HER† (success %)") and k != her}
     assert sorted(reproducing) == sorted([redundancy, diversity, her, *her_others]), sorted(reproducing)
-    likewise = " and ".join(f"{task} ({reproducing[k][2].replace(' vs ', ' against ')} %)" for k, task in her_others.items())
+    named = [f"{task} ({reproducing[k][2].replace(' vs ', ' against ')} %)" for k, task in her_others.items()]
+    likewise = " and ".join([", ".join(named[:-1]), named[-1]] if len(named) > 1 else named)
     assert f"E²DT > HER† likewise on {likewise}" in text, likewise
     ours = [reproducing[k][2].split(" vs ") for k in (redundancy, diversity, her)]
     assert f"(E²DT's selected windows {ours[0][0]} % redundant against uniform replay's {ours[0][1]} %)" in text
