@@ -77,11 +77,11 @@ def fit_speeds(runs: list[PlanRun], budgets: dict[str, Budget]) -> MachineSpeeds
     kept = [r for r in runs if r.has_profile and math.isfinite(r.wall_s) and r.wall_s > 0 and r.task in budgets]
     if not kept:
         return MachineSpeeds({}, {}, "", {})
-    on = [machine_of(r) for r in kept]  # each kept run's machine, in kept's order
+    on = [(r, machine_of(r)) for r in kept]  # each kept run with its machine
     arms = sorted({(r.method, r.task) for r in kept})
-    by_arm = {a: [(r, m) for r, m in zip(kept, on, strict=True) if (r.method, r.task) == a] for a in arms}
-    machines = sorted(set(on), key=lambda m: min(r.started for r, rm in zip(kept, on, strict=True) if rm == m))
-    by_machine = {m: [r for r, rm in zip(kept, on, strict=True) if rm == m] for m in machines}
+    by_arm = {a: [(r, m) for r, m in on if (r.method, r.task) == a] for a in arms}
+    machines = sorted({m for _, m in on}, key=lambda m: min(r.started for r, rm in on if rm == m))
+    by_machine = {m: [r for r, rm in on if rm == m] for m in machines}
     speed = dict.fromkeys(machines, 1.0)
 
     def unit_profiles() -> dict[tuple[str, str], RunProfile]:
@@ -98,7 +98,7 @@ def fit_speeds(runs: list[PlanRun], budgets: dict[str, Budget]) -> MachineSpeeds
         anchor = speed[machines[0]]
         speed = {m: v / anchor for m, v in speed.items()}
         profiles = unit_profiles()
-    timed = [(r, m) for r, m in zip(kept, on, strict=True) if r.finished]
+    timed = [(r, m) for r, m in on if r.finished]
     latest = max(timed, key=lambda rm: rm[0].finished)[1] if timed else machines[-1]
     return MachineSpeeds(speed, {m: len(rs) for m, rs in by_machine.items()}, latest, profiles)
 

@@ -96,9 +96,9 @@ def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], r
         data.runs_at[task] = {}
         data.diversity_at[task] = {}
         for param in params_here:
-            swept: dict[float, list[float]] = {}
-            defaults: dict[float, list[float]] = {}
-            diversity: dict[tuple[bool, float], list[float]] = {}  # (swept?, value) -> runs' diversity
+            # value -> (final success %, selection diversity or None) of each run at that value
+            swept: dict[float, list[tuple[float, float | None]]] = {}
+            defaults: dict[float, list[tuple[float, float | None]]] = {}
             default_value = None
             for row in task_runs.itertuples():
                 if row.run_id in touched and param in touched[row.run_id]:
@@ -109,20 +109,19 @@ def sensitivity_points(runs: pd.DataFrame, configs: dict[str, dict[str, Any]], r
                 else:
                     continue
                 if value is not None:
-                    bucket.setdefault(value, []).append(float(row.final_success) * 100)
-                    if _number(row.diversity) is not None:
-                        diversity.setdefault((bucket is swept, value), []).append(float(row.diversity))
+                    bucket.setdefault(value, []).append((float(row.final_success) * 100, _number(row.diversity)))
             # default-variant runs stand for the default value only where no sweep run set it
             # (a sweep trial at the default value with the same seed would be the same run twice)
-            values = swept | {v: runs_at for v, runs_at in defaults.items() if v not in swept}
+            values = swept | {v: runs for v, runs in defaults.items() if v not in swept}
+            successes = {v: [s for s, _ in values[v]] for v in sorted(values)}
             points = []
-            for value in sorted(values):
-                est = mean_estimate(np.array(values[value]), reps)
+            for value, runs_at in successes.items():
+                est = mean_estimate(np.array(runs_at), reps)
                 if est is not None:
                     points.append((value, est))
             data.points[task][param] = points
-            data.runs_at[task][param] = {v: values[v] for v in sorted(values)}
-            data.diversity_at[task][param] = {v: diversity[(v in swept, v)] for v in sorted(values) if (v in swept, v) in diversity}
+            data.runs_at[task][param] = successes
+            data.diversity_at[task][param] = {v: d for v in successes if (d := [x for _, x in values[v] if x is not None])}
             data.defaults[task][param] = default_value
     return data
 
