@@ -6,7 +6,7 @@ calibration table's bootstrap CIs are left out: no committed file holds them):
 
 - README.md, "What it ends with today" (the main job) against
   reports/calibration/records/nut_assembly-quick-ep200-off8000 (eval.csv, summary.json);
-- README.md, "The reference benchmark: what it shows so far" (v1's table) against
+- README.md, "The reference benchmark: what it shows" (v1's table) against
   reports/reference-2026-12-15 (results.csv and each run's last eval.csv row);
 - tasks/README.md, "Calibration": the lift and nut_assembly rows against reports/calibration
   and reports/online records;
@@ -345,8 +345,8 @@ def test_credibility_readme_tables_match_their_records(method, variant, heading,
 
 
 def test_readme_reference_v2_sentence_matches_the_rendered_headline():
-    """README.md, "v2 so far": the Nut Assembly numbers are the committed headline's and
-    detectable-effect rows'."""
+    """README.md, "v2, task by task": the Nut Assembly numbers are the committed headline's and
+    detectable-effect rows', and every other row it names is the rendered headline's or claim's."""
     rows = _table("reports/reference/tables/headline_e2dt_vs_dt.md", "| Task — method |")
     row = next(r for r in rows if r[0] == "NutAsm — E²DT")
     seeds, means, iqm, poi, verdict_cell, gain_e2dt, gain_dt = row[1:]
@@ -385,6 +385,16 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     assert f"ReLo ends at {relo[2].split(' vs ')[1]} % (P(E²DT > ReLo) {relo[4]}: not detected)" in text
     beta = next(r for r in rows if r[0] == "NutAsm — E²DT (is_exponent=0.5)")
     assert f"E²DT at β = 0.5 ({beta[1].split(' / ')[0]} of 5 seeds) ends at {beta[2].split(' / ')[0]} %, P(E²DT > DT) = {beta[4]};" in text
+    for task, words in (("PickPlace", "Pick Place"), ("DoorOpen", "Door Open")):
+        task_beta = next(r for r in rows if r[0] == f"{task} — E²DT (is_exponent=0.5)")
+        task_relo = claims[f"Table I — {task}: E²DT > ReLo (success %)"]
+        her = claims[f"Table I — {task}: E²DT > HER† (success %)"]
+        assert task_beta[1] == task_relo[3] == her[3] == "5 / 5", task
+        assert task_beta[5] == "**no detectable difference**" and task_relo[-1] == "**not detected**", task
+        assert (
+            f"{words}: E²DT at β = 0.5 ends at {task_beta[2].split(' / ')[0]} % (P(E²DT > DT) = {task_beta[4]}: not detected), "
+            f"ReLo at {task_relo[2].split(' vs ')[1]} % (E²DT > ReLo not detected, P = {task_relo[4]}) and HER† at {her[2].split(' vs ')[1]} %"
+        ) in text, task
 
 
 def test_readme_claims_table_is_the_rendered_summary():
