@@ -35,6 +35,8 @@ from harness.report.statistics import mean_estimate
 
 REPO = Path(__file__).resolve().parent.parent
 NUMBER = re.compile(r"-?\d[\d,]*(?:\.\d+)?")
+# Table I task labels of the rendered tables, as README.md's sentences name them
+TASK_WORDS = {"BlockStack": "Block Stack", "DoorOpen": "Door Open", "PickPlace": "Pick Place"}
 
 
 def _flat(path: str) -> str:
@@ -385,14 +387,14 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
     assert f"ReLo ends at {relo[2].split(' vs ')[1]} % (P(E²DT > ReLo) {relo[4]}: not detected)" in text
     beta = next(r for r in rows if r[0] == "NutAsm — E²DT (is_exponent=0.5)")
     assert f"E²DT at β = 0.5 ({beta[1].split(' / ')[0]} of 5 seeds) ends at {beta[2].split(' / ')[0]} %, P(E²DT > DT) = {beta[4]};" in text
-    for task, words in (("PickPlace", "Pick Place"), ("DoorOpen", "Door Open")):
+    for task in ("PickPlace", "DoorOpen"):
         task_beta = next(r for r in rows if r[0] == f"{task} — E²DT (is_exponent=0.5)")
         task_relo = claims[f"Table I — {task}: E²DT > ReLo (success %)"]
         her = claims[f"Table I — {task}: E²DT > HER† (success %)"]
         assert task_beta[1] == task_relo[3] == her[3] == "5 / 5", task
         assert task_beta[5] == "**no detectable difference**" and task_relo[-1] == "**not detected**", task
         assert (
-            f"{words}: E²DT at β = 0.5 ends at {task_beta[2].split(' / ')[0]} % (P(E²DT > DT) = {task_beta[4]}: not detected), "
+            f"{TASK_WORDS[task]}: E²DT at β = 0.5 ends at {task_beta[2].split(' / ')[0]} % (P(E²DT > DT) = {task_beta[4]}: not detected), "
             f"ReLo at {task_relo[2].split(' vs ')[1]} % (E²DT > ReLo not detected, P = {task_relo[4]}) and HER† at {her[2].split(' vs ')[1]} %"
         ) in text, task
 
@@ -408,8 +410,7 @@ def test_readme_claims_table_is_the_rendered_summary():
     redundancy, diversity = "Table III — NutAsm: E²DT < DT (redundancy %)", "Table III — NutAsm: E²DT > E²DT Quality-Only (diversity)"
     her = "Table I — NutAsm: E²DT > HER† (success %)"
     # E²DT > HER† on the other Table I tasks, named after Nut Assembly's: "likewise on Block Stack (30.4 against 0.0 %)"
-    words = {"BlockStack": "Block Stack", "DoorOpen": "Door Open", "PickPlace": "Pick Place"}
-    her_others = {k: words[k.split(" — ")[1].split(":")[0]] for k in reproducing if k.endswith("E²DT > HER† (success %)") and k != her}
+    her_others = {k: TASK_WORDS[k.split(" — ")[1].split(":")[0]] for k in reproducing if k.endswith("E²DT > HER† (success %)") and k != her}
     assert sorted(reproducing) == sorted([redundancy, diversity, her, *her_others]), sorted(reproducing)
     named = [f"{task} ({reproducing[k][2].replace(' vs ', ' against ')} %)" for k, task in her_others.items()]
     likewise = " and ".join([", ".join(named[:-1]), named[-1]] if len(named) > 1 else named)
