@@ -19,3 +19,7 @@
   when: {primitive_reward: smdp, updates_per_env_step: ">= 0.3"}
   why: on lift from scratch (credibility budget, seeds 0 and 1) the semi-MDP reward at 0.3 updates a low-level step lifts, from 60,000 and 70,000 env steps, 0.15 and 0.20 at 100,000
   see: reports/credibility/README.md
+- method: synther
+  shown_to_learn: true
+  why: on lift from scratch (credibility budget, seed 0) it lifts, a first success at 90,000 env steps and 0.20 at 100,000, but behind sac at equal env steps until then (its evaluation return below sac's at every evaluation from 20,000 to 90,000, by 64-82 % at 40,000-60,000), so SynthER's sample-efficiency gain over SAC is not seen here
+  see: reports/credibility/README.md
