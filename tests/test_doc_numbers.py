@@ -11,6 +11,8 @@ calibration table's bootstrap CIs are left out: no committed file holds them):
 - tasks/README.md, "Calibration": the lift and nut_assembly rows against reports/calibration
   and reports/online records;
 - methods/README.md, "synther vs sac at `medium`" against reports/baselines/records;
+- tasks/maniskill/README.md, "Calibration at `medium`" (each calibrated task's step-0 and final
+  mean [95 % CI] over its 3 pilot seeds) against reports/calibration/records;
 - reports/reference/README.md, "What is done, what is left" (v2's ledger) against the finished
   runs in reports/reference/records;
 - reports/online/README.md, "Made again" (selection during pretraining) against
@@ -177,6 +179,20 @@ def test_tasks_readme_calibration_rows_match_their_pilots():
             ci = mean_estimate(np.array(values))
             _assert_printed(_numbers(cell)[: len(values) + 3], [*values, ci.value, ci.low, ci.high], f"{task} v2 {what}")
         _assert_printed(_numbers(wall_cell.split("; ")[1])[:2], [min(minutes), max(minutes)], f"{task} v2 walls")
+
+
+def test_maniskill_readme_calibration_sentences_match_their_pilots():
+    # tasks/maniskill/README.md: "<task> is in the band ...: step 0 M [L, H], final M [L, H]", the mean
+    # [95 % CI] over the 3 seeds of the calibration pilots (reports/calibration/records)
+    text = " ".join((REPO / "tasks/maniskill/README.md").read_text().split())
+    calibration = REPO / "reports/calibration/records"
+    for task, folder in (("pick_cube", "pick_cube-medium"), ("stack_cube", "stack_cube-mix-expert60"), ("rotate_valve", "rotate_valve-ep20")):
+        step0, final, _ = _step0_final_minutes(calibration / folder / "medium" / task / "dt" / "default")
+        assert len(step0) == 3, f"{task}: {len(step0)} pilot seeds"
+        sentence = text.split(f"{task} is in the band")[1]
+        for cell, values, what in ((sentence.split("step 0 ")[1], step0, "step 0"), (sentence.split("final ")[1], final, "final")):
+            ci = mean_estimate(np.array(values))
+            _assert_printed(_numbers(cell)[:3], [ci.value, ci.low, ci.high], f"{task} {what}")
 
 
 def test_methods_readme_synther_vs_sac_medium_table_matches_the_baselines_records():

@@ -185,6 +185,9 @@ class StackCubeTask(ManiSkillTask):
     stage_fn = staticmethod(stages.stack_cube_stage)
     batched_stage_fn = staticmethod(batched_stages.stack_cube_stages)
     default_horizon = 100  # ManiSkill's is 50; the expert needs 35-55 steps
+    # medium's 100 logs (53 % successful) put DT at 0.05 at step 0, 200 at 0.20; this mix (83 %
+    # successful, no early-stopped or random logs) puts it at 0.43 over 3 seeds (reports/calibration)
+    budget_overrides = {"medium": {"dataset_mix": {"expert": 0.6, "noisy": 0.3, "perturbed": 0.1}}}
 
     def make_expert(self) -> ExpertPolicy:
         from tasks.maniskill.experts.stack import StackExpert
@@ -241,6 +244,9 @@ class RotateValveTask(ManiSkillTask):
     stage_fn = staticmethod(stages.rotate_valve_stage)
     batched_stage_fn = staticmethod(batched_stages.rotate_valve_stages)
     default_horizon = 150  # ManiSkill's is 80; the expert needs 50-125 steps (one or two push strokes), 131 at most with noise
+    # medium's 100 logs put DT at 0.80 at step 0, above the band; 20 logs put it at 0.57 over 3 seeds
+    # (reports/calibration)
+    budget_overrides = {"medium": {"dataset_episodes": 20}}
 
     def make_expert(self) -> ExpertPolicy:
         from tasks.maniskill.experts.valve import ValveExpert
