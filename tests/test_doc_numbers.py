@@ -2,7 +2,8 @@
 
 Each test parses one table or sentence of a doc and compares its numbers with the records they
 were copied from, at the precision the doc prints; it fails when either side changes (the
-calibration table's bootstrap CIs are left out: no committed file holds them):
+bootstrap CIs of the lift and nut_assembly calibration rows are left out; the other rows' and the
+ManiSkill sentences' CIs are re-derived from their records):
 
 - README.md, "What it ends with today" (the main job) against
   reports/calibration/records/nut_assembly-quick-ep200-off8000 (eval.csv, summary.json);
