@@ -79,7 +79,10 @@ def test_a_maniskill_claim_moves_to_its_stand_in_when_only_that_has_runs(report)
     rows = _rows(report.files["tables/paper_claims.md"].decode())
     assert rows["ManiSkill figure — TurnFaucet (on rotate_valve): E²DT > DT (success %)"][2] == "5 / 5"
     assert rows["ManiSkill figure — PickYCB: E²DT > DT (success %)"][5] == "**not measured**"  # no peg_insertion runs either
-    assert "RotateValve (for TurnFaucet)" in report.files["tables/maniskill_success.md"].decode()
+    header = report.files["tables/maniskill_success.md"].decode().splitlines()[2]
+    # the stand-in takes its paper task's column when only it has runs; with neither run, both stay
+    assert "RotateValve (for TurnFaucet)" in header and "| TurnFaucet |" not in header
+    assert "| PickYCB | PegInsertion (for PickYCB) |" in header
 
 
 def test_sensitivity_statements_are_judged_on_the_sweep_points_inside_their_ranges(report):

@@ -27,6 +27,7 @@ from harness.report.index_page import index_markdown
 from harness.report.layout import (
     ABLATION_TASK,
     MANISKILL,
+    MANISKILL_STAND_INS,
     OTHER_GROUP,
     PAPER_METHODS,
     SUITES,
@@ -144,7 +145,7 @@ def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskSt
         suite_table(report, suite, columns, rows_for(suite_methods, opts, PAPER_METHODS), stats, opts, paper, section, sentence, variants)
     if opts.tasks is None or any(t in opts.tasks for t in (ABLATION_TASK,)):
         ablation_table(report, main, opts, paper)
-    columns = [c for c in MANISKILL.columns if opts.tasks is None or c.task in opts.tasks]
+    columns = maniskill_columns([c for c in MANISKILL.columns if opts.tasks is None or c.task in opts.tasks], {t for (_, t) in scores})
     if columns:
         maniskill_figure(report, columns, scores, stats, opts, paper, section)
     other_tasks = sorted(t for t in set(main["task"]) if group_of(t) == OTHER_GROUP)
@@ -163,6 +164,14 @@ def paper_tables(report: Report, main: pd.DataFrame, scores: dict, stats: TaskSt
             "Tasks found in the records that are not in the paper's tables: mean final success (%) over seeds, with [low, high] its 95% stratified-bootstrap CI.",
             variants,
         )
+
+
+def maniskill_columns(columns: list[TaskColumn], tasks_with_runs: set[str]) -> list[TaskColumn]:
+    """The ManiSkill columns to show: a paper task and its stand-in (MANISKILL_STAND_INS) share the
+    paper's place, so the one of the two without runs is left out when the other has runs (both
+    shown when neither has)."""
+    partner = {**MANISKILL_STAND_INS, **{s: p for p, s in MANISKILL_STAND_INS.items()}}
+    return [c for c in columns if c.task in tasks_with_runs or partner.get(c.task) not in tasks_with_runs]
 
 
 def maniskill_figure(report: Report, columns: list[TaskColumn], scores: dict, stats: TaskStats, opts: ReportOptions, paper: list | None, section: str) -> None:

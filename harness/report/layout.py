@@ -122,8 +122,9 @@ MANISKILL = SuiteTable(
     ),
 )
 # The paper's ManiSkill tasks whose assets (YCB, PartNet-Mobility) a machine may lack, and the task
-# that stands in for each (tasks/README.md): the figure has both columns, the claims use the paper's
-# task when it has runs and the stand-in otherwise
+# that stands in for each (tasks/README.md): the figure and its table show the one of the two that
+# has runs (both when neither has: build.maniskill_columns), the claims use the paper's task when it
+# has runs and the stand-in otherwise
 MANISKILL_STAND_INS: dict[str, str] = {"pick_ycb": "peg_insertion", "turn_faucet": "rotate_valve"}
 SUITES: tuple[SuiteTable, ...] = (TABLE_I, TABLE_II, TABLE_II_REAL, MANISKILL)
 OTHER_GROUP = "other"
