@@ -73,6 +73,25 @@ def _legend_handles(methods: Sequence[str]):
     return [Patch(facecolor=method_colour(m), label=method_label(m)) for m in methods]
 
 
+def _figure_legend(fig: Figure, handles: list, most: int, loc: str = "outside lower center") -> None:
+    """A legend below the panels with up to `most` columns, fewer where its entries would be wider
+    than the figure (a single panel with long variant labels), so that no label is cut off; the
+    figure grows by the rows that adds, so that the panels keep their height."""
+    first_rows = math.ceil(len(handles) / max(min(len(handles), most), 1))
+    ncol = min(len(handles), most)
+    while True:
+        legend = fig.legend(handles=handles, loc=loc, ncol=ncol, frameon=False)
+        if ncol <= 1 or legend.get_window_extent().width <= fig.bbox.width:
+            break
+        legend.remove()
+        ncol -= 1
+    rows = math.ceil(len(handles) / max(ncol, 1))
+    if rows > first_rows:
+        width, height = fig.get_size_inches()
+        row_height = legend.get_window_extent().height / rows / fig.dpi
+        fig.set_size_inches(width, height + (rows - first_rows) * row_height)
+
+
 def success_bars(title: str, tasks: Sequence[tuple[str, str]], methods: Sequence[str], cells: dict[tuple[str, str], Estimate | None], expected_n: int) -> tuple[bytes, bytes]:
     """Grouped bars: mean final success (%) per task and method, 95% CI whiskers; "—" marks a
     (task, method) without runs, "n=k" a bar over fewer seeds than expected."""
@@ -107,7 +126,7 @@ def success_bars(title: str, tasks: Sequence[tuple[str, str]], methods: Sequence
         ax.grid(True, axis="y", alpha=0.3)
         ax.set_axisbelow(True)
         ax.spines[["top", "right"]].set_visible(False)
-        fig.legend(handles=_legend_handles(methods), loc="outside lower center", ncol=min(len(methods), 5), frameon=False)
+        _figure_legend(fig, _legend_handles(methods), 5)
         return render(fig)
 
 
@@ -155,7 +174,7 @@ def sample_efficiency(title: str, panels: Sequence[tuple[str, dict[str, Curve]]]
         for ax in axes[len(panels) :]:
             ax.set_visible(False)
         fig.suptitle(title)
-        fig.legend(handles=_legend_handles(methods), loc="outside lower center", ncol=min(len(methods), 5), frameon=False)
+        _figure_legend(fig, _legend_handles(methods), 5)
         return render(fig)
 
 
@@ -188,7 +207,7 @@ def rollout_vs_eval(title: str, panels: Sequence[tuple[str, dict[str, ReturnCurv
             Line2D([], [], color="0.3", linestyle="-", marker="o", markersize=4, label="evaluation"),
             Line2D([], [], color="0.3", linestyle="--", marker="x", markersize=5, label="online rollouts (binned)"),
         ]
-        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5), frameon=False)
+        _figure_legend(fig, handles, 5)
         return render(fig)
 
 
@@ -338,5 +357,5 @@ def reference_curve(
             Patch(facecolor="0.75", edgecolor="0.55", label=f"{reference_label}: range over its seeds"),
             Line2D([], [], color="0.45", linestyle=":", label="its seeds' first successes"),
         ]
-        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 3), frameon=False)
+        _figure_legend(fig, handles, 3)
         return render(fig)
