@@ -144,3 +144,11 @@ def test_the_summary_counts_every_claim_once(report):
 def test_without_compare_paper_there_is_no_claims_section(records, tmp_path):
     report = build_report(ReportOptions(results=records, out=tmp_path / "out", reps=REPS))
     assert "tables/paper_claims.md" not in report.files and "tables/paper_claims_summary.md" not in report.files
+
+
+def test_a_report_of_e2dt_alone_still_judges_the_sensitivity_statements(records, tmp_path):
+    # no pairwise claim has both sides among --methods e2dt; the sweep's statements are e2dt's own
+    alone = build_report(ReportOptions(results=records, out=tmp_path, reps=REPS, compare_paper=True, methods=["e2dt"], tasks=["nut_assembly"]))
+    rows = _rows(alone.files["tables/paper_claims.md"].decode())
+    assert rows["Sensitivity: performance remains stable for η in [0.6, 0.8]"][5] == "**holds**"
+    assert not any(claim.startswith("Table") for claim in rows)

@@ -261,7 +261,9 @@ def claims_sections(report: Report, sensitivity: SensitivityData, main: pd.DataF
     """`sensitivity`: the Sensitivity section's points; `main`: the main-table runs (default variants under their names)."""
     claims = [on_stand_in(c, main) for c in paper_claims(paper)]
     claims = [c for c in claims if (opts.tasks is None or c.task in opts.tasks) and (opts.methods is None or {c.better, c.worse} <= set(opts.methods))]
-    if not claims:
+    # the sensitivity statements are E²DT's alone: a report of e2dt's sweep (--methods e2dt) judges them
+    statements_apply = (opts.tasks is None or ABLATION_TASK in opts.tasks) and (opts.methods is None or "e2dt" in opts.methods)
+    if not claims and not statements_apply:
         return
     judged = [judge(c, main, opts.reps) for c in claims]
     rows, cells = [], {}
