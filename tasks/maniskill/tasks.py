@@ -223,8 +223,8 @@ class PegInsertionTask(ManiSkillTask):
     stage_fn = staticmethod(stages.peg_insertion_stage)
     batched_stage_fn = staticmethod(batched_stages.peg_insertion_stages)
     default_horizon = 200  # ManiSkill's is 100; the expert needs 50-115 steps
-    # Below the band with every candidate (DT at 0.00-0.10 at step 0); this one, the best step-0
-    # return of the five at half the cost of 32,000 updates (reports/calibration/README.md)
+    # Below the band with every setting tried (DT at 0.00-0.10 at step 0); this one of the six has
+    # 32,000 updates' step-0 return (75.3 against 76.0) at half their cost (reports/calibration/README.md)
     budget_overrides = {"medium": {"dataset_mix": {"expert": 0.6, "noisy": 0.3, "perturbed": 0.1}, "offline_steps": 16000}}
 
     def make_expert(self) -> ExpertPolicy:
