@@ -77,8 +77,8 @@ def _figure_legend(fig: Figure, handles: list, most: int, loc: str = "outside lo
     """A legend below the panels with up to `most` columns, fewer where its entries would be wider
     than the figure (a single panel with long variant labels), so that no label is cut off; the
     figure grows by the rows that adds, so that the panels keep their height."""
-    first_rows = math.ceil(len(handles) / max(min(len(handles), most), 1))
     ncol = min(len(handles), most)
+    first_rows = math.ceil(len(handles) / max(ncol, 1))
     while True:
         legend = fig.legend(handles=handles, loc=loc, ncol=ncol, frameon=False)
         if ncol <= 1 or legend.get_window_extent().width <= fig.bbox.width:
