@@ -15,7 +15,8 @@ ManiSkill sentences' CIs are re-derived from their records):
 - tasks/maniskill/README.md, "Calibration at `medium`" (each calibrated task's step-0 and final
   mean [95 % CI] over its 3 pilot seeds) against reports/calibration/records;
 - reports/reference/README.md, "What is done, what is left" (v2's ledger) against the finished
-  runs in reports/reference/records;
+  runs in reports/reference/records, and the same section of reports/maniskill/README.md and
+  reports/sensitivity/README.md against theirs;
 - reports/online/README.md, "Made again" (selection during pretraining) against
   reports/online/records and v2's default runs of the same seeds, and its `medium_long` table
   against reports/online/records.
@@ -241,6 +242,56 @@ def test_reference_v2_ledger_lists_the_finished_runs():
                 listed[(row[0], method, json.dumps(overrides, sort_keys=True))] = seeds
     assert listed == finished
 
+
+def _finished_runs(records: Path) -> dict[tuple[str, str, str], list[tuple[int, float, float, str]]]:
+    """Each (task, method, overrides) of `records` with its finished seeds in order, as (seed,
+    final success_once, wall_s, commit's first 7 characters)."""
+    runs: dict[tuple[str, str, str], list[tuple[int, float, float, str]]] = {}
+    for summary in records.glob("*/*/*/*/seed*/summary.json"):
+        run = summary.parent
+        spec = json.loads((run / "spec.json").read_text())
+        commit = json.loads((run / "status.json").read_text())["git_commit"][:7]
+        key = (spec["task"], spec["method"], json.dumps(spec["overrides"], sort_keys=True))
+        runs.setdefault(key, []).append((spec["seed"], _summary(run)["final_success_once"], _summary(run)["wall_s"], commit))
+    return {key: sorted(seeds) for key, seeds in runs.items()}
+
+
+def _assert_ledger_row(row: list[str], runs: list[tuple[int, float, float, str]], where: str) -> None:
+    """One "| seeds | finals | wall | commit |" ledger row against its finished runs: the seeds, each
+    final success at 2 decimals, the wall range in minutes ("a–b min", or "a min" where both round
+    alike) and the commits."""
+    seeds, finals, wall, commit = row
+    assert [int(n) for n in re.findall(r"\d+", seeds)] == [r[0] for r in runs], f"{where}: seeds"
+    _assert_printed(_numbers(finals), [r[1] for r in runs], f"{where}: finals")
+    low, high = (f"{w / 60:.0f}" for w in (min(r[2] for r in runs), max(r[2] for r in runs)))
+    assert wall == (f"{low} min" if low == high else f"{low}–{high} min"), f"{where}: wall {wall}, records {low}–{high} min"
+    assert set(re.findall(r"\b[0-9a-f]{7}\b", commit)) == {r[3] for r in runs}, f"{where}: commit"
+
+
+def test_maniskill_report_ledger_lists_the_finished_runs():
+    """reports/maniskill/README.md, "What is done, what is left": one row per (task, method)."""
+    runs = _finished_runs(REPO / "reports/maniskill/records")
+    rows = _table("reports/maniskill/README.md", "| task | method | seeds |")
+    assert {(r[0], r[1], "{}") for r in rows} == set(runs)
+    for task, method, *rest in rows:
+        _assert_ledger_row(rest, runs[(task, method, "{}")], f"{task} {method}")
+
+
+# the sensitivity ledger's point labels: "<symbol> <value>" per swept parameter, "default (...)"
+SENSITIVITY_SYMBOLS = {"k_over_n": "k/N", "eta": "η", "H": "H", "K": "K"}
+
+
+def test_sensitivity_report_ledger_lists_the_finished_runs():
+    """reports/sensitivity/README.md, "What is done, what is left": one row per sweep point."""
+    runs = _finished_runs(REPO / "reports/sensitivity/records")
+    labels = {}
+    for key in runs:
+        ((name, value),) = json.loads(key[2]).items() or [("default", None)]
+        labels["default" if value is None else f"{SENSITIVITY_SYMBOLS[name]} {value:,g}"] = key
+    rows = _table("reports/sensitivity/README.md", "| point | seeds |")
+    assert sorted(r[0].split(" (")[0] for r in rows) == sorted(labels)
+    for point, *rest in rows:
+        _assert_ledger_row(rest, runs[labels[point.split(" (")[0]]], point)
 
 def _seed_rows(path: str, header_start: str, records: Path) -> list[list[str]]:
     """A per-seed README table's rows, checked to list exactly the seeds recorded under `records`."""
