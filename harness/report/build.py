@@ -36,6 +36,7 @@ from harness.report.layout import (
     TABLE_II_REAL,
     SuiteTable,
     TaskColumn,
+    distinct_colours,
     group_of,
     method_order,
     task_order,
@@ -241,7 +242,8 @@ def build_report(opts: ReportOptions) -> Report:
     stats = TaskStats(scores, opts.reps)
     sensitivity = sensitivity_points(records.runs, records.configs, opts.reps)  # the Sensitivity section's points, and the claims'
 
-    with marking(verdicts, row_configs(records)):  # rows not shown to learn: a dagger on every label, the index says why
+    # rows not shown to learn: a dagger on every label, the index says why; one colour per row
+    with marking(verdicts, row_configs(records)), distinct_colours(main["method"]):
         headline_section(report, main, main_evals, opts)
         detectable_sections(report, main, opts)
         paper_tables(report, main, scores, stats, opts, paper)

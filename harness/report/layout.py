@@ -3,12 +3,16 @@
 Task and method names are the harness's registry names; labels are the paper's (Markdown
 and LaTeX). Methods found in the records that the paper does not have (e.g. `bc`, `sac`) get
 rows after the paper's, in name order, and a colour derived from their name, so every figure
-of every report draws a method in the same colour.
+of every report draws a method in the same colour. Two such names whose colours collide in one
+report (variants, e.g. two MAPLE settings) are told apart there (`distinct_colours`).
 """
 
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 from harness.report.learning_verdicts import mark_of
@@ -200,8 +204,31 @@ def task_label(task: str) -> str:
     return task
 
 
+_REPORT_COLOURS: ContextVar[dict[str, str]] = ContextVar("report_colours", default={})
+
+
+def _hashed_slot(method: str) -> int:
+    return int(hashlib.sha256(method.encode()).hexdigest(), 16) % len(_EXTRA_COLOURS)
+
+
 def method_colour(method: str) -> str:
     if method in _METHOD_COLOURS:
         return _METHOD_COLOURS[method]
-    digest = int(hashlib.sha256(method.encode()).hexdigest(), 16)
-    return _EXTRA_COLOURS[digest % len(_EXTRA_COLOURS)]
+    return _REPORT_COLOURS.get().get(method) or _EXTRA_COLOURS[_hashed_slot(method)]
+
+
+@contextmanager
+def distinct_colours(methods: Iterable[str]) -> Iterator[None]:
+    """While a report renders: its rows outside the fixed map keep their hashed colour unless an
+    earlier one (in name order) took it; then they take the next free extra colour. Deterministic
+    in the set of rows; with more such rows than extra colours, the rest keep their hashed ones."""
+    assigned: dict[str, str] = {}
+    for method in sorted(set(methods) - set(_METHOD_COLOURS)):
+        slot = _hashed_slot(method)
+        free = [_EXTRA_COLOURS[(slot + i) % len(_EXTRA_COLOURS)] for i in range(len(_EXTRA_COLOURS))]
+        assigned[method] = next((c for c in free if c not in assigned.values()), free[0])
+    token = _REPORT_COLOURS.set(assigned)
+    try:
+        yield
+    finally:
+        _REPORT_COLOURS.reset(token)
