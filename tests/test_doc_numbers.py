@@ -12,8 +12,9 @@ ManiSkill sentences' CIs are re-derived from their records):
 - tasks/README.md, "Calibration": the lift and nut_assembly rows against reports/calibration
   and reports/online records;
 - methods/README.md, "synther vs sac at `medium`" against reports/baselines/records;
-- tasks/maniskill/README.md, "Calibration at `medium`" (each calibrated task's step-0 and final
-  mean [95 % CI] over its 3 pilot seeds) against reports/calibration/records;
+- tasks/maniskill/README.md and tasks/mycobot/README.md, "Calibration at `medium`" (each
+  calibrated task's step-0 and final mean [95 % CI] over its 3 pilot seeds) against
+  reports/calibration/records;
 - reports/reference/README.md, "What is done, what is left" (v2's ledger) against the finished
   runs in reports/reference/records, and the same section of reports/maniskill/README.md and
   reports/sensitivity/README.md against theirs;
@@ -183,12 +184,19 @@ def test_tasks_readme_calibration_rows_match_their_pilots():
         _assert_printed(_numbers(wall_cell.split("; ")[1])[:2], [min(minutes), max(minutes)], f"{task} v2 walls")
 
 
-def test_maniskill_readme_calibration_sentences_match_their_pilots():
-    # tasks/maniskill/README.md: "<task> is in the band ...: step 0 M [L, H], final M [L, H]", the mean
-    # [95 % CI] over the 3 seeds of the calibration pilots (reports/calibration/records)
-    text = " ".join((REPO / "tasks/maniskill/README.md").read_text().split())
+@pytest.mark.parametrize(
+    ("readme", "pilots"),
+    [
+        ("tasks/maniskill/README.md", (("pick_cube", "pick_cube-medium"), ("stack_cube", "stack_cube-mix-expert60"), ("rotate_valve", "rotate_valve-ep20"))),
+        ("tasks/mycobot/README.md", (("target_grasp", "target_grasp-medium"), ("high_shelf", "high_shelf-ep30"))),
+    ],
+)
+def test_calibration_sentences_match_their_pilots(readme, pilots):
+    # "<task> is in the band ...: step 0 M [L, H], final M [L, H]", the mean [95 % CI] over the 3
+    # seeds of the calibration pilots (reports/calibration/records)
+    text = " ".join((REPO / readme).read_text().split())
     calibration = REPO / "reports/calibration/records"
-    for task, folder in (("pick_cube", "pick_cube-medium"), ("stack_cube", "stack_cube-mix-expert60"), ("rotate_valve", "rotate_valve-ep20")):
+    for task, folder in pilots:
         step0, final, _ = _step0_final_minutes(calibration / folder / "medium" / task / "dt" / "default")
         assert len(step0) == 3, f"{task}: {len(step0)} pilot seeds"
         sentence = text.split(f"{task} is in the band")[1]
