@@ -77,9 +77,9 @@ class HighShelfTwinTask(TwinTask):
     stage_names = ("reach", "grasp", "transport", "place")
     default_horizon = 100  # 10 s at 10 Hz; the clean expert succeeds after ~37 steps
     env_class = "TwinHighShelfEnv"
+    expert_class = "TwinHighShelfExpert"
     # medium: 30 logs put DT's step 0 in the calibration band (the profile's 100: 0.75; reports/calibration)
     budget_overrides = {"medium": {"dataset_episodes": 30}}
-    expert_class = "TwinHighShelfExpert"
 
 
 @register_with_rgb("stacking", TWIN_IMAGE_SHAPE)
