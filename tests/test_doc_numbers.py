@@ -232,12 +232,7 @@ LEDGER_ARMS = {
 
 
 def test_reference_v2_ledger_lists_the_finished_runs():
-    records = REPO / "reports/reference/records/medium"
-    finished: dict[tuple[str, str, str], set[int]] = {}
-    for summary in records.glob("*/*/*/seed*/summary.json"):
-        spec = json.loads((summary.parent / "spec.json").read_text())
-        key = (spec["task"], spec["method"], json.dumps(spec["overrides"], sort_keys=True))
-        finished.setdefault(key, set()).add(spec["seed"])
+    finished = {key: {run[0] for run in runs} for key, runs in _finished_runs(REPO / "reports/reference/records", "medium").items()}
     header = next(line for line in (REPO / "reports/reference/README.md").read_text().splitlines() if line.startswith("| task | dt |"))
     columns = [cell.strip() for cell in header.strip("|").split("|")][1:-1]  # the arms, not task and commit
     assert set(columns) == set(LEDGER_ARMS)
@@ -251,16 +246,17 @@ def test_reference_v2_ledger_lists_the_finished_runs():
     assert listed == finished
 
 
-def _finished_runs(records: Path) -> dict[tuple[str, str, str], list[tuple[int, float, float, str]]]:
-    """Each (task, method, overrides) of `records` with its finished seeds in order, as (seed,
-    final success_once, wall_s, commit's first 7 characters)."""
+def _finished_runs(records: Path, budget: str = "*") -> dict[tuple[str, str, str], list[tuple[int, float, float, str]]]:
+    """Each (task, method, overrides) of `records` (of one budget, or of all) with its finished seeds
+    in order, as (seed, final success_once, wall_s, commit's first 7 characters)."""
     runs: dict[tuple[str, str, str], list[tuple[int, float, float, str]]] = {}
-    for summary in records.glob("*/*/*/*/seed*/summary.json"):
+    for summary in records.glob(f"{budget}/*/*/*/seed*/summary.json"):
         run = summary.parent
         spec = json.loads((run / "spec.json").read_text())
         commit = json.loads((run / "status.json").read_text())["git_commit"][:7]
+        summary = _summary(run)
         key = (spec["task"], spec["method"], json.dumps(spec["overrides"], sort_keys=True))
-        runs.setdefault(key, []).append((spec["seed"], _summary(run)["final_success_once"], _summary(run)["wall_s"], commit))
+        runs.setdefault(key, []).append((spec["seed"], summary["final_success_once"], summary["wall_s"], commit))
     return {key: sorted(seeds) for key, seeds in runs.items()}
 
 
@@ -300,6 +296,7 @@ def test_sensitivity_report_ledger_lists_the_finished_runs():
     assert sorted(r[0].split(" (")[0] for r in rows) == sorted(labels)
     for point, *rest in rows:
         _assert_ledger_row(rest, runs[labels[point.split(" (")[0]]], point)
+
 
 def _seed_rows(path: str, header_start: str, records: Path) -> list[list[str]]:
     """A per-seed README table's rows, checked to list exactly the seeds recorded under `records`."""

@@ -11,8 +11,8 @@ from harness.report.layout import _EXTRA_COLOURS, _METHOD_COLOURS, _hashed_slot,
 
 def _colliding_variants() -> tuple[str, str]:
     """Two MAPLE variants whose hashed colours are the same (found, not assumed)."""
-    names = (f"maple[task_entropy_scale={i / 100:g}]" for i in range(1, 1000))
-    for a, b in itertools.combinations(itertools.islice(names, 40), 2):
+    names = [f"maple[task_entropy_scale={i / 100:g}]" for i in range(1, 41)]
+    for a, b in itertools.combinations(names, 2):
         if _hashed_slot(a) == _hashed_slot(b):
             return a, b
     raise AssertionError("no two of 40 names share one of 10 colours")

@@ -204,7 +204,7 @@ def task_label(task: str) -> str:
     return task
 
 
-_REPORT_COLOURS: ContextVar[dict[str, str]] = ContextVar("report_colours", default={})
+_REPORT_COLOURS: ContextVar[dict[str, str] | None] = ContextVar("report_colours", default=None)  # set by distinct_colours
 
 
 def _hashed_slot(method: str) -> int:
@@ -214,7 +214,7 @@ def _hashed_slot(method: str) -> int:
 def method_colour(method: str) -> str:
     if method in _METHOD_COLOURS:
         return _METHOD_COLOURS[method]
-    return _REPORT_COLOURS.get().get(method) or _EXTRA_COLOURS[_hashed_slot(method)]
+    return (_REPORT_COLOURS.get() or {}).get(method) or _EXTRA_COLOURS[_hashed_slot(method)]
 
 
 @contextmanager
