@@ -31,12 +31,18 @@ import csv
 import itertools
 import json
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from harness.report.statistics import mean_estimate
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+# README.md's claims table and the markdown-table reader it is made with
+from claims_overview import README_REPORTS, overview  # noqa: E402
+from claims_overview import table_rows as _rows  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 NUMBER = re.compile(r"-?\d[\d,]*(?:\.\d+)?")
@@ -51,17 +57,6 @@ def _flat(path: str) -> str:
 def _table(path: str, header_start: str) -> list[list[str]]:
     """The body rows (cells stripped) of the markdown table whose header line starts so."""
     return _rows((REPO / path).read_text(encoding="utf-8").splitlines(), header_start)
-
-
-def _rows(lines: list[str], header_start: str) -> list[list[str]]:
-    """The body rows of the first table in `lines` whose header line starts so."""
-    start = next(i for i, line in enumerate(lines) if line.startswith(header_start))
-    rows = []
-    for line in lines[start + 2 :]:
-        if not line.startswith("|"):
-            break
-        rows.append([cell.strip() for cell in line.strip().strip("|").split("|")])
-    return rows
 
 
 def _numbers(text: str) -> list[str]:
@@ -473,10 +468,10 @@ def test_readme_reference_v2_sentence_matches_the_rendered_headline():
 
 
 def test_readme_claims_table_is_the_rendered_summary():
-    """README.md, "Which of the paper's claims reproduce": the table is reports/reference's
-    rendered claims summary, and the sentences after it are its claims' and the sim twins'."""
+    """README.md, "Which of the paper's claims reproduce": the table is the committed reports' claims
+    merged (tools/claims_overview.py), and the sentences after it are their claims'."""
     header = "| Claims of | claims | reproduces |"
-    assert _table("README.md", header) == _table("reports/reference/tables/paper_claims_summary.md", header)
+    assert _table("README.md", header) == _rows(overview([REPO / r for r in README_REPORTS]), header)
     claims = _table("reports/reference/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |")
     reproducing = {r[0]: r for r in claims if r[-1] == "**reproduces**"}
     text = _flat("README.md")
@@ -505,3 +500,10 @@ def test_readme_claims_table_is_the_rendered_summary():
     assert shelf[-1] == "**reversed**" and f"reversed on High-Shelf ({shelf[2]} %, P = {shelf[4]})" in text
     others = [twins[f"Table II — {t} (sim twin): E²DT > DT (success %)"][-1] for t in ("Stacking", "Target Grasp")]
     assert others == ["**not detected**"] * 2 and "not detected on Stacking and Target Grasp" in text
+    figure = {r[0]: r for r in _table("reports/maniskill/tables/paper_claims.md", "| Claim (the paper's table, task: claim) |")}
+    faucet = figure["ManiSkill figure — TurnFaucet (on rotate_valve): E²DT > DT (success %)"]
+    assert faucet[-1] == "**reversed**" and faucet[3] == "5 / 5"
+    assert f"E²DT > DT is reversed on TurnFaucet, judged on its stand-in rotate_valve ({faucet[2]} %, P = {faucet[4]})" in text
+    rest = [figure[f"ManiSkill figure — {t}: E²DT > DT (success %)"] for t in ("PickCube", "StackCube")]
+    assert [(r[3], r[-1]) for r in rest] == [("5 / 5", "**not detected**")] * 2  # "5 seeds a side"
+    assert "not detected on PickCube and StackCube" in text

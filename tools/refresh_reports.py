@@ -8,7 +8,7 @@ up to date in one step.
    finished seeds and the commit the runs were made at (their status.json `git_commit`);
 3. every committed report re-rendered, with the options tests/test_report_headline.py renders them with;
 4. reports/reference/README.md's backtest block: what `harness plan --backtest` prints on the records;
-5. README.md's claims table: reports/reference's rendered claims summary.
+5. README.md's claims table: the committed reports' claims merged (tools/claims_overview.py).
 
 The prose that quotes these numbers (README.md's v2 and claims sentences, the backtest's "agree within")
 is left to the writer; tests/test_doc_numbers.py and tests/test_plan.py say which sentence went stale.
@@ -129,9 +129,9 @@ def refresh_backtest() -> None:
 
 
 def refresh_claims_table() -> None:
-    summary = (REPO / "reports/reference/tables/paper_claims_summary.md").read_text(encoding="utf-8").splitlines()
-    table = summary[summary.index(next(line for line in summary if line.startswith(CLAIMS_HEADER))) :]
-    table = table[: next((i for i, line in enumerate(table) if not line.startswith("|")), len(table))]
+    from claims_overview import README_REPORTS, overview
+
+    table = overview([REPO / r for r in README_REPORTS])
     readme = REPO / "README.md"
     lines = readme.read_text(encoding="utf-8").splitlines()
     start = lines.index(next(line for line in lines if line.startswith(CLAIMS_HEADER)))
