@@ -262,7 +262,8 @@ def claims_sections(report: Report, sensitivity: SensitivityData, main: pd.DataF
     claims = [on_stand_in(c, main) for c in paper_claims(paper)]
     claims = [c for c in claims if (opts.tasks is None or c.task in opts.tasks) and (opts.methods is None or {c.better, c.worse} <= set(opts.methods))]
     # the sensitivity statements are E²DT's alone: a report of e2dt's sweep (--methods e2dt) judges them
-    statements_apply = (opts.tasks is None or ABLATION_TASK in opts.tasks) and (opts.methods is None or "e2dt" in opts.methods)
+    on_ablation_task = opts.tasks is None or ABLATION_TASK in opts.tasks
+    statements_apply = on_ablation_task and (opts.methods is None or "e2dt" in opts.methods)
     if not claims and not statements_apply:
         return
     judged = [judge(c, main, opts.reps) for c in claims]
@@ -284,7 +285,7 @@ def claims_sections(report: Report, sensitivity: SensitivityData, main: pd.DataF
         versus = f"{c.worse}:{c.metric}"
         report.result("paper_claims", c.task, c.better, "probability_better", j.p, n=min(j.n_better, j.n_worse) if j.p is None else None, versus=versus)
         report.result("paper_claims", c.task, c.better, "mde_points_80_power", value=j.mde, n=min(j.n_better, j.n_worse), versus=versus)
-    sweep = sensitivity.runs_at.get(ABLATION_TASK, {}) if opts.tasks is None or ABLATION_TASK in opts.tasks else {}
+    sweep = sensitivity.runs_at.get(ABLATION_TASK, {}) if on_ablation_task else {}
     diversity = sensitivity.diversity_at.get(ABLATION_TASK, {})
     default_k = sensitivity.defaults.get(ABLATION_TASK, {}).get("K")
     statements = [judge_statement(param, text, sweep.get(param), opts.reps, diversity.get(param), default_k if param == "K" else None) for param, text in SENSITIVITY_STATEMENTS]
