@@ -183,7 +183,7 @@ def test_tasks_readme_calibration_rows_match_their_pilots():
     ("readme", "pilots"),
     [
         ("tasks/maniskill/README.md", (("pick_cube", "pick_cube-medium"), ("stack_cube", "stack_cube-mix-expert60"), ("rotate_valve", "rotate_valve-ep20"))),
-        ("tasks/mycobot/README.md", (("target_grasp", "target_grasp-medium"), ("high_shelf", "high_shelf-ep30"))),
+        ("tasks/mycobot/README.md", (("target_grasp", "target_grasp-medium"), ("high_shelf", "high_shelf-ep30"), ("stacking", "stacking-ep300"))),
     ],
 )
 def test_calibration_sentences_match_their_pilots(readme, pilots):

@@ -91,3 +91,5 @@ class StackingTwinTask(TwinTask):
     default_horizon = 200
     env_class = "TwinStackingEnv"
     expert_class = "TwinStackingExpert"
+    # medium: 300 logs put DT's step 0 in the calibration band (the profile's 100: 0.20 and 0.05; reports/calibration)
+    budget_overrides = {"medium": {"dataset_episodes": 300}}
