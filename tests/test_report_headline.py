@@ -108,7 +108,7 @@ COMMITTED_REPORTS = {
     "baselines": {"methods": ["skilltree", "dt", "maple", "synther", "sac"], "variants": True, "expected_seeds": 3},
     "baselines/maple_reward_scale_1": {"variants": True, "expected_seeds": 3},
     "credibility": {"budget": "credibility", "tasks": ["lift"], "expected_seeds": 1, "reference_curves": Path("reports/credibility/reference_curves.yaml"), "variants": True},
-    "maniskill": {"methods": ["dt", "e2dt"], "tasks": ["pick_cube", "stack_cube", "rotate_valve"], "compare_paper": True, "expected_seeds": 5},
+    "maniskill": {"methods": ["dt", "e2dt"], "tasks": ["pick_cube", "stack_cube", "peg_insertion", "rotate_valve"], "compare_paper": True, "expected_seeds": 5},
     "sensitivity": {"methods": ["e2dt"], "tasks": ["nut_assembly"], "variants": True, "compare_paper": True, "expected_seeds": 3},
 }
 
