@@ -227,7 +227,9 @@ LEDGER_ARMS = {
 
 
 def test_reference_v2_ledger_lists_the_finished_runs():
-    finished = {key: {run[0] for run in runs} for key, runs in _finished_runs(REPO / "reports/reference/records", "medium").items()}
+    arms = {(method, json.dumps(overrides, sort_keys=True)) for method, overrides in LEDGER_ARMS.values()}
+    runs = _finished_runs(REPO / "reports/reference/records", "medium")
+    finished = {key: {run[0] for run in seeds} for key, seeds in runs.items() if key[1:] in arms}
     header = next(line for line in (REPO / "reports/reference/README.md").read_text().splitlines() if line.startswith("| task | dt |"))
     columns = [cell.strip() for cell in header.strip("|").split("|")][1:-1]  # the arms, not task and commit
     assert set(columns) == set(LEDGER_ARMS)
@@ -265,6 +267,17 @@ def _assert_ledger_row(row: list[str], runs: list[tuple[int, float, float, str]]
     low, high = (f"{w / 60:.0f}" for w in (min(r[2] for r in runs), max(r[2] for r in runs)))
     assert wall == (f"{low} min" if low == high else f"{low}–{high} min"), f"{where}: wall {wall}, records {low}–{high} min"
     assert set(re.findall(r"\b[0-9a-f]{7}\b", commit)) == {r[3] for r in runs}, f"{where}: commit"
+
+
+def test_reference_baselines_ledger_lists_the_finished_runs():
+    """reports/reference/README.md, issue 32's baselines on Table I: one row per (task, method) of the
+    runs outside v2's arms."""
+    arms = {(method, json.dumps(overrides, sort_keys=True)) for method, overrides in LEDGER_ARMS.values()}
+    runs = {key: seeds for key, seeds in _finished_runs(REPO / "reports/reference/records", "medium").items() if key[1:] not in arms}
+    rows = _table("reports/reference/README.md", "| task | baseline | seeds |")
+    assert {(r[0], r[1], "{}") for r in rows} == set(runs)
+    for task, method, *rest in rows:
+        _assert_ledger_row(rest, runs[(task, method, "{}")], f"{task} {method}")
 
 
 def test_maniskill_report_ledger_lists_the_finished_runs():
@@ -479,7 +492,13 @@ def test_readme_claims_table_is_the_rendered_summary():
     her = "Table I — NutAsm: E²DT > HER† (success %)"
     # E²DT > HER† on the other Table I tasks, named after Nut Assembly's: "likewise on Block Stack (30.4 against 0.0 %)"
     her_others = {k: TASK_WORDS[k.split(" — ")[1].split(":")[0]] for k in reproducing if k.endswith("E²DT > HER† (success %)") and k != her}
-    assert sorted(reproducing) == sorted([redundancy, diversity, her, *her_others]), sorted(reproducing)
+    # issue 32's baselines on Table I: "E²DT > SynthER (30.4 against 0.0 %), MAPLE (...) and SkillTree (...) reproduce as well, with 2 seeds"
+    baselines = [k for k in reproducing if k.startswith("Table I — BlockStack: ") and "HER†" not in k]
+    assert sorted(reproducing) == sorted([redundancy, diversity, her, *her_others, *baselines]), sorted(reproducing)
+    if baselines:
+        named = [f"{k.split('E²DT > ')[1].split(' (')[0]} ({reproducing[k][2].replace(' vs ', ' against ')} %)" for k in baselines]
+        seeds = {reproducing[k][3].split(" / ")[1] for k in baselines}
+        assert len(seeds) == 1 and f"On Block Stack, where issue 32's baselines have begun, E²DT > {', '.join(named[:-1])} and {named[-1]} reproduce as well, with {seeds.pop()} seeds of each baseline so far" in text
     named = [f"{task} ({reproducing[k][2].replace(' vs ', ' against ')} %)" for k, task in her_others.items()]
     likewise = " and ".join([", ".join(named[:-1]), named[-1]] if len(named) > 1 else named)
     assert f"E²DT > HER† likewise on {likewise}" in text, likewise

@@ -4,8 +4,8 @@ up to date in one step.
     python tools/refresh_reports.py [--export RESULTS --only PREFIX --to reports/NAME/records]
 
 1. (optional) `harness export` of finished runs from a results folder into a committed records folder;
-2. reports/reference/README.md's ledger ("What is done, what is left") from the records: each arm's
-   finished seeds and the commit the runs were made at (their status.json `git_commit`);
+2. reports/reference/README.md's v2 ledger ("What is done, what is left") from the records: each v2
+   arm's finished seeds and the commit the runs were made at (their status.json `git_commit`);
 3. every committed report re-rendered, with the options tests/test_report_headline.py renders them with;
 4. reports/reference/README.md's backtest block: what `harness plan --backtest` prints on the records;
 5. README.md's claims table: the committed reports' claims merged (tools/claims_overview.py).
@@ -62,10 +62,13 @@ def ledger_arms() -> dict[str, tuple[str, dict]]:
 
 def refresh_ledger() -> None:
     arms = ledger_arms()
+    v2_arms = {(method, json.dumps(overrides, sort_keys=True)) for method, overrides in arms.values()}
     finished: dict[tuple[str, str, str], set[int]] = {}
     commits: dict[str, set[str]] = {}
     for summary in (REPO / "reports/reference/records/medium").glob("*/*/*/seed*/summary.json"):
         spec = json.loads((summary.parent / "spec.json").read_text())
+        if (spec["method"], json.dumps(spec["overrides"], sort_keys=True)) not in v2_arms:
+            continue  # issue 32's baselines: their own ledger, written by hand (tests/test_doc_numbers.py checks it)
         status = json.loads((summary.parent / "status.json").read_text())
         finished.setdefault((spec["task"], spec["method"], json.dumps(spec["overrides"], sort_keys=True)), set()).add(spec["seed"])
         commits.setdefault(spec["task"], set()).add(status["git_commit"][:7])
