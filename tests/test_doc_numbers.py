@@ -492,13 +492,12 @@ def test_readme_claims_table_is_the_rendered_summary():
     her = "Table I — NutAsm: E²DT > HER† (success %)"
     # E²DT > HER† on the other Table I tasks, named after Nut Assembly's: "likewise on Block Stack (30.4 against 0.0 %)"
     her_others = {k: TASK_WORDS[k.split(" — ")[1].split(":")[0]] for k in reproducing if k.endswith("E²DT > HER† (success %)") and k != her}
-    # issue 32's baselines on Table I: "E²DT > SynthER (30.4 against 0.0 %), MAPLE (...) and SkillTree (...) reproduce as well, with 2 seeds"
+    # issue 32's baselines on Table I: "E²DT > SynthER (30.4 against 0.0 %, 2 seeds), MAPLE (...) and SkillTree (...) reproduce as well"
     baselines = [k for k in reproducing if k.startswith("Table I — BlockStack: ") and "HER†" not in k]
     assert sorted(reproducing) == sorted([redundancy, diversity, her, *her_others, *baselines]), sorted(reproducing)
     if baselines:
-        named = [f"{k.split('E²DT > ')[1].split(' (')[0]} ({reproducing[k][2].replace(' vs ', ' against ')} %)" for k in baselines]
-        seeds = {reproducing[k][3].split(" / ")[1] for k in baselines}
-        assert len(seeds) == 1 and f"On Block Stack, where issue 32's baselines have begun, E²DT > {', '.join(named[:-1])} and {named[-1]} reproduce as well, with {seeds.pop()} seeds of each baseline so far" in text
+        named = [f"{k.split('E²DT > ')[1].split(' (')[0]} ({reproducing[k][2].replace(' vs ', ' against ')} %, {reproducing[k][3].split(' / ')[1]} seeds)" for k in baselines]
+        assert f"On Block Stack, where issue 32's baselines have begun, E²DT > {', '.join(named[:-1])} and {named[-1]} reproduce as well" in text, named
     named = [f"{task} ({reproducing[k][2].replace(' vs ', ' against ')} %)" for k, task in her_others.items()]
     likewise = " and ".join([", ".join(named[:-1]), named[-1]] if len(named) > 1 else named)
     assert f"E²DT > HER† likewise on {likewise}" in text, likewise
