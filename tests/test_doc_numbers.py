@@ -224,12 +224,13 @@ LEDGER_ARMS = {
     "relo": ("relo", {}),
     "her": ("her", {}),
 }
+# the same arms as the (method, overrides JSON) that _finished_runs keys its runs by
+V2_ARMS = {(method, json.dumps(overrides, sort_keys=True)) for method, overrides in LEDGER_ARMS.values()}
 
 
 def test_reference_v2_ledger_lists_the_finished_runs():
-    arms = {(method, json.dumps(overrides, sort_keys=True)) for method, overrides in LEDGER_ARMS.values()}
     runs = _finished_runs(REPO / "reports/reference/records", "medium")
-    finished = {key: {run[0] for run in seeds} for key, seeds in runs.items() if key[1:] in arms}
+    finished = {key: {run[0] for run in seeds} for key, seeds in runs.items() if key[1:] in V2_ARMS}
     header = next(line for line in (REPO / "reports/reference/README.md").read_text().splitlines() if line.startswith("| task | dt |"))
     columns = [cell.strip() for cell in header.strip("|").split("|")][1:-1]  # the arms, not task and commit
     assert set(columns) == set(LEDGER_ARMS)
@@ -272,8 +273,7 @@ def _assert_ledger_row(row: list[str], runs: list[tuple[int, float, float, str]]
 def test_reference_baselines_ledger_lists_the_finished_runs():
     """reports/reference/README.md, issue 32's baselines on Table I: one row per (task, method) of the
     runs outside v2's arms."""
-    arms = {(method, json.dumps(overrides, sort_keys=True)) for method, overrides in LEDGER_ARMS.values()}
-    runs = {key: seeds for key, seeds in _finished_runs(REPO / "reports/reference/records", "medium").items() if key[1:] not in arms}
+    runs = {key: seeds for key, seeds in _finished_runs(REPO / "reports/reference/records", "medium").items() if key[1:] not in V2_ARMS}
     rows = _table("reports/reference/README.md", "| task | baseline | seeds |")
     assert {(r[0], r[1], "{}") for r in rows} == set(runs)
     for task, method, *rest in rows:

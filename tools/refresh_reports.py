@@ -53,24 +53,25 @@ BACKTEST_ARGS = [
 CLAIMS_HEADER = "| Claims of | claims | reproduces |"
 
 
-def ledger_arms() -> dict[str, tuple[str, dict]]:
+def ledger_arms() -> tuple[dict[str, tuple[str, dict]], set[tuple[str, str]]]:
+    """v2's ledger columns -> (method, overrides), and those arms as (method, overrides JSON)."""
     sys.path.insert(0, str(REPO / "tests"))
-    from test_doc_numbers import LEDGER_ARMS  # the test that checks the ledger names its columns
+    from test_doc_numbers import LEDGER_ARMS, V2_ARMS  # the test that checks the ledger names its columns
 
-    return LEDGER_ARMS
+    return LEDGER_ARMS, V2_ARMS
 
 
 def refresh_ledger() -> None:
-    arms = ledger_arms()
-    v2_arms = {(method, json.dumps(overrides, sort_keys=True)) for method, overrides in arms.values()}
+    arms, v2_arms = ledger_arms()
     finished: dict[tuple[str, str, str], set[int]] = {}
     commits: dict[str, set[str]] = {}
     for summary in (REPO / "reports/reference/records/medium").glob("*/*/*/seed*/summary.json"):
         spec = json.loads((summary.parent / "spec.json").read_text())
-        if (spec["method"], json.dumps(spec["overrides"], sort_keys=True)) not in v2_arms:
+        overrides = json.dumps(spec["overrides"], sort_keys=True)
+        if (spec["method"], overrides) not in v2_arms:
             continue  # issue 32's baselines: their own ledger, written by hand (tests/test_doc_numbers.py checks it)
         status = json.loads((summary.parent / "status.json").read_text())
-        finished.setdefault((spec["task"], spec["method"], json.dumps(spec["overrides"], sort_keys=True)), set()).add(spec["seed"])
+        finished.setdefault((spec["task"], spec["method"], overrides), set()).add(spec["seed"])
         commits.setdefault(spec["task"], set()).add(status["git_commit"][:7])
     lines = REFERENCE_README.read_text(encoding="utf-8").splitlines()
     start = lines.index(next(line for line in lines if line.startswith(LEDGER_HEADER)))
